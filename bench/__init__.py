@@ -1,0 +1,1 @@
+"""The harness: runs, evaluation, suites, executors, leaderboards, viewers, perf benchmarks, the CLI."""

@@ -1,0 +1,161 @@
+"""The ``skyscan`` command line (the contract is in DESIGN.md).
+
+Errors are one line on stderr and exit status 1; ``--verbose`` adds the traceback. Subcommands whose
+part of skyscan has not landed yet say so and exit 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import traceback
+from pathlib import Path
+
+from skyscan.errors import NotAvailableError, SkyscanError
+from skyscan.version import FORMAT_VERSION, __version__
+
+_PENDING = {
+    "run": "running methods (skyscan.methods and the run harness)",
+    "evaluate": "evaluation (skyscan.metrics)",
+    "bench": "benchmark suites",
+    "leaderboard": "leaderboards",
+    "view": "the Rerun viewer and .rrd export",
+}
+
+
+def _not_yet(args: argparse.Namespace) -> int:
+    raise NotAvailableError(f"'skyscan {args.command}' is not available yet: {_PENDING[args.command]} "
+                            "has not landed in this version of skyscan")
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    from .info import dataset_summary, format_summary
+
+    summary = dataset_summary(Path(args.path))
+    print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
+    return 0
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from .info import run_validate
+
+    ok, text = run_validate(Path(args.path), args.checksums)
+    print(text, file=sys.stdout if ok else sys.stderr)
+    return 0 if ok else 1
+
+
+def _cmd_methods(args: argparse.Namespace) -> int:
+    from skyscan.registry import methods
+
+    regs = methods.registrations()
+    if not regs:
+        print("no methods registered")
+    for r in regs:
+        print(f"{r.name:<24} {r.source}")
+    return 0
+
+
+def _cmd_generate(args: argparse.Namespace) -> int:
+    from .generate import run_generate
+
+    return run_generate(args)
+
+
+def _cmd_perf(args: argparse.Namespace) -> int:
+    from .perf import run_perf
+
+    return run_perf(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="skyscan", description="Drone detection and tracking in "
+                                "ground-based LiDAR: datasets, methods, metrics, benchmarks.")
+    p.add_argument("--version", action="version",
+                   version=f"skyscan {__version__} (dataset format {FORMAT_VERSION})")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="store_true", help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    g = sub.add_parser("generate", parents=[common], help="generate a dataset from a preset or YAML")
+    g.add_argument("config", metavar="PRESET|CONFIG.yaml")
+    g.add_argument("--out", required=True, type=Path, help="output dataset folder")
+    g.add_argument("--seed", type=int, default=None, help="root seed (default: the config's)")
+    g.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    g.add_argument("--executor", choices=["local", "ray"], default="local")
+    g.add_argument("--address", default=None, help="Ray cluster address (with --executor ray)")
+    mode = g.add_mutually_exclusive_group()
+    mode.add_argument("--overwrite", action="store_true", help="replace a non-empty output folder")
+    mode.add_argument("--resume", action="store_true", help="complete an interrupted run")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.set_defaults(func=_cmd_generate)
+
+    i = sub.add_parser("info", parents=[common], help="what a dataset holds")
+    i.add_argument("path", type=Path)
+    i.add_argument("--json", action="store_true", help="machine-readable output")
+    i.set_defaults(func=_cmd_info)
+
+    v = sub.add_parser("validate", parents=[common], help="check a dataset's structure and versions")
+    v.add_argument("path", type=Path)
+    v.add_argument("--checksums", action="store_true", help="also verify every file's sha256")
+    v.set_defaults(func=_cmd_validate)
+
+    m = sub.add_parser("methods", parents=[common], help="list registered methods")
+    m.set_defaults(func=_cmd_methods)
+
+    r = sub.add_parser("run", parents=[common], help="run a method over a dataset")
+    r.add_argument("method")
+    r.add_argument("--dataset", required=True, type=Path)
+    r.add_argument("--out", required=True, type=Path)
+    r.set_defaults(func=_not_yet)
+
+    e = sub.add_parser("evaluate", parents=[common], help="score a run folder")
+    e.add_argument("run_dir", type=Path)
+    e.set_defaults(func=_not_yet)
+
+    b = sub.add_parser("bench", parents=[common], help="run a frozen suite")
+    b.add_argument("suite")
+    b.add_argument("--out", required=True, type=Path)
+    b.add_argument("--methods", nargs="*")
+    b.add_argument("--executor", choices=["local", "ray"], default="local")
+    b.set_defaults(func=_not_yet)
+
+    lb = sub.add_parser("leaderboard", parents=[common], help="render a suite's results")
+    lb.add_argument("results_dir", type=Path)
+    lb.add_argument("--out", required=True, type=Path)
+    lb.set_defaults(func=_not_yet)
+
+    vw = sub.add_parser("view", parents=[common], help="open a dataset (and a run) in Rerun")
+    vw.add_argument("path", type=Path)
+    vw.add_argument("--run", type=Path)
+    vw.add_argument("--save", type=Path)
+    vw.set_defaults(func=_not_yet)
+
+    pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")
+    pf.add_argument("what", choices=["generate", "segment", "pipeline", "io"])
+    pf.add_argument("--dataset", type=Path, default=None,
+                    help="read this dataset (perf io); default: generate a temporary one")
+    pf.add_argument("--scans", type=int, default=None, help="how many scans to time")
+    pf.add_argument("--repeat", type=int, default=3, help="timed repetitions; the best is reported")
+    pf.add_argument("--json", type=Path, default=None, help="also write the figures to this file")
+    pf.set_defaults(func=_cmd_perf)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except SkyscanError as e:
+        if args.verbose:
+            traceback.print_exc()
+        print(f"skyscan {args.command}: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"skyscan {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""``skyscan info`` and ``skyscan validate``: what a dataset holds, and whether it is sound."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+from skyscan.format import Dataset, validate_dataset
+from skyscan.taxonomy import class_by_id
+
+
+def dataset_summary(root: Path) -> dict:
+    """Counts over a dataset, reading only the manifest and the label topic.
+
+    Returns
+    -------
+    dict
+        ``sequences``, ``frames``, ``points``, ``splits`` (name -> count), and ``classes``:
+        class name -> {``labels`` (object-frames), ``tracks`` (distinct objects), ``visible``
+        (object-frames with points), ``points`` (returns on those objects)}.
+    """
+    ds = Dataset(root)
+    m = ds.manifest
+    labels, visible, points = Counter(), Counter(), Counter()
+    tracks: dict[str, set] = {}
+    for sid in ds.sequence_ids:
+        with ds.open(sid) as r:
+            for _, objects in r.iter_objects():
+                for o in objects:
+                    name = class_by_id(o.class_id).name
+                    labels[name] += 1
+                    visible[name] += int(o.visible)
+                    points[name] += o.num_points
+                    tracks.setdefault(name, set()).add((sid, o.track_id))
+    classes = {
+        name: {"labels": labels[name], "tracks": len(tracks[name]), "visible": visible[name],
+               "points": points[name]}
+        for name in sorted(labels, key=lambda n: -labels[n])
+    }
+    return {
+        "name": m.name, "dataset_version": m.dataset_version, "format_version": m.format_version,
+        "skyscan_version": m.skyscan_version, "preset": m.preset, "seed": m.seed,
+        "sequences": len(m.sequences), "frames": sum(s.frames for s in m.sequences),
+        "points": sum(s.points for s in m.sequences),
+        "splits": {k: len(v) for k, v in m.splits.items()}, "classes": classes,
+    }
+
+
+def format_summary(s: dict) -> str:
+    lines = [
+        f"dataset   {s['name']} v{s['dataset_version']} (format {s['format_version']}, "
+        f"skyscan {s['skyscan_version']}, preset {s['preset'] or '-'}, seed {s['seed']})",
+        f"sequences {s['sequences']}" + (
+            " (" + ", ".join(f"{k} {v}" for k, v in s["splits"].items()) + ")" if s["splits"] else ""),
+        f"frames    {s['frames']}",
+        f"points    {s['points']}",
+        "",
+        f"{'class':<10} {'tracks':>8} {'labels':>8} {'visible':>8} {'points':>10}",
+    ]
+    for name, c in s["classes"].items():
+        lines.append(f"{name:<10} {c['tracks']:>8} {c['labels']:>8} {c['visible']:>8} {c['points']:>10}")
+    return "\n".join(lines)
+
+
+def run_validate(root: Path, checksums: bool) -> tuple[bool, str]:
+    report = validate_dataset(root, checksums=checksums)
+    lines = [f"warning: {w}" for w in report.warnings]
+    if report.ok:
+        lines.append(f"{root}: valid ({report.sequences} sequences, {report.frames} frames"
+                     f"{', checksums verified' if checksums else ''})")
+    else:
+        lines += [f"error: {p}" for p in report.problems]
+        lines.append(f"{root}: INVALID ({len(report.problems)} problem(s))")
+    return report.ok, "\n".join(lines)

@@ -1,0 +1,1 @@
+"""Segmenters, descriptors, classifiers, trackers and the named pipelines that compose them."""

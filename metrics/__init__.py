@@ -1,0 +1,1 @@
+"""Pure metric functions over arrays: detection, segmentation, tracking, timing. No I/O."""

@@ -1,0 +1,21 @@
+"""The skyscan MCAP dataset format, version 1 (see DESIGN.md and the README).
+
+A dataset is a folder with ``dataset.yaml`` and ``sequences/<id>.mcap``; each sequence file carries
+``/lidar/points`` (foxglove.PointCloud), ``/labels/boxes`` (foxglove.SceneUpdate), ``/labels/objects``
+(JSON, schema ``skyscan.ObjectLabels``) and ``/tf`` (foxglove.FrameTransform), a ``skyscan``
+metadata record and the resolved config as the attachment ``config.yaml``.
+"""
+
+from .dataset_writer import JOURNAL_NAME, DatasetWriter
+from .manifest import MANIFEST_NAME, SEQUENCES_DIR, Manifest, check_format_version, load_manifest, \
+    save_manifest
+from .reader import Dataset, SequenceReader, check_container, open_dataset
+from .topics import REQUIRED_TOPICS
+from .validate import ValidationReport, validate_dataset
+from .writer import SequenceRecord, SequenceWriter, write_sequence
+
+__all__ = [
+    "DatasetWriter", "JOURNAL_NAME", "MANIFEST_NAME", "REQUIRED_TOPICS", "SEQUENCES_DIR", "Dataset", "Manifest", "SequenceReader",
+    "SequenceRecord", "SequenceWriter", "ValidationReport", "check_container", "check_format_version",
+    "load_manifest", "open_dataset", "save_manifest", "validate_dataset", "write_sequence",
+]

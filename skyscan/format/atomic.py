@@ -1,0 +1,36 @@
+"""Atomic file writes: a temporary name beside the target, fsync, then rename."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+
+def temp_path(path: Path) -> Path:
+    """The hidden temporary name that ``path`` is written under before its rename."""
+    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+
+
+def commit(tmp: Path, path: Path) -> None:
+    """fsync ``tmp`` and rename it onto ``path`` in one step."""
+    with open(tmp, "rb+") as f:
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that a crash leaves the old file or the new, never half."""
+    path = Path(path)
+    tmp = temp_path(path)
+    tmp.write_text(text)
+    commit(tmp, path)
+
+
+def sha256_file(path: Path, block: int = 1 << 20) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while chunk := f.read(block):
+            h.update(chunk)
+    return h.hexdigest()

@@ -1,0 +1,149 @@
+"""Encode frames into the messages of format v1, and decode them back.
+
+Pure functions over bytes: no files here (see :mod:`.writer` and :mod:`.reader`).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from foxglove_schemas_protobuf.Color_pb2 import Color
+from foxglove_schemas_protobuf.CubePrimitive_pb2 import CubePrimitive
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.KeyValuePair_pb2 import KeyValuePair
+from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
+from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+from foxglove_schemas_protobuf.Pose_pb2 import Pose
+from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
+from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from foxglove_schemas_protobuf.TextPrimitive_pb2 import TextPrimitive
+from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+from google.protobuf.duration_pb2 import Duration
+from google.protobuf.timestamp_pb2 import Timestamp
+from scipy.spatial.transform import Rotation
+
+from ..frame import ObjectLabel, Points
+from ..taxonomy import class_by_id
+from .topics import POINT_DTYPE, POINT_LAYOUT, POINT_STRIDE, SENSOR_FRAME, WORLD_FRAME
+
+_FIELDS = [PackedElementField(name=n, offset=o, type=t) for n, _, o, t in POINT_LAYOUT]
+
+
+def _timestamp(ns: int) -> Timestamp:
+    return Timestamp(seconds=ns // 1_000_000_000, nanos=ns % 1_000_000_000)
+
+
+def _duration(ns: int) -> Duration:
+    return Duration(seconds=ns // 1_000_000_000, nanos=ns % 1_000_000_000)
+
+
+def _identity_pose() -> Pose:
+    return Pose(position=Vector3(x=0, y=0, z=0), orientation=Quaternion(x=0, y=0, z=0, w=1))
+
+
+def encode_points(points: Points, timestamp_ns: int) -> bytes:
+    """A ``foxglove.PointCloud`` holding every field of ``points`` packed per :data:`POINT_LAYOUT`."""
+    packed = np.zeros(len(points), dtype=POINT_DTYPE)
+    for name in POINT_DTYPE.names:
+        packed[name] = getattr(points, name)
+    msg = PointCloud(
+        timestamp=_timestamp(timestamp_ns),
+        frame_id=SENSOR_FRAME,
+        pose=_identity_pose(),
+        point_stride=POINT_STRIDE,
+        fields=_FIELDS,
+        data=packed.tobytes(),
+    )
+    return msg.SerializeToString()
+
+
+def decode_points(data: bytes) -> Points:
+    """Points from a ``foxglove.PointCloud`` written by :func:`encode_points`."""
+    msg = PointCloud()
+    msg.ParseFromString(data)
+    if msg.point_stride != POINT_STRIDE:
+        raise ValueError(f"point_stride is {msg.point_stride}, format v1 has {POINT_STRIDE}")
+    got = [(f.name, f.offset, f.type) for f in msg.fields]
+    want = [(n, o, t) for n, _, o, t in POINT_LAYOUT]
+    if got != want:
+        raise ValueError(f"point fields are {got}, format v1 has {want}")
+    packed = np.frombuffer(msg.data, dtype=POINT_DTYPE)
+    return Points(**{name: np.ascontiguousarray(packed[name]) for name in POINT_DTYPE.names})
+
+
+def encode_tf(sensor_pose: np.ndarray, timestamp_ns: int) -> bytes:
+    """A ``foxglove.FrameTransform`` world -> lidar from a 4x4 world <- sensor pose."""
+    pose = np.asarray(sensor_pose, dtype=np.float64)
+    qx, qy, qz, qw = Rotation.from_matrix(pose[:3, :3]).as_quat()
+    t = pose[:3, 3]
+    msg = FrameTransform(
+        timestamp=_timestamp(timestamp_ns),
+        parent_frame_id=WORLD_FRAME,
+        child_frame_id=SENSOR_FRAME,
+        translation=Vector3(x=float(t[0]), y=float(t[1]), z=float(t[2])),
+        rotation=Quaternion(x=float(qx), y=float(qy), z=float(qz), w=float(qw)),
+    )
+    return msg.SerializeToString()
+
+
+def decode_tf(data: bytes) -> np.ndarray:
+    """The 4x4 world <- sensor pose from a ``foxglove.FrameTransform``."""
+    msg = FrameTransform()
+    msg.ParseFromString(data)
+    pose = np.eye(4)
+    q = msg.rotation
+    pose[:3, :3] = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+    pose[:3, 3] = [msg.translation.x, msg.translation.y, msg.translation.z]
+    return pose
+
+
+def encode_boxes(objects: tuple[ObjectLabel, ...], timestamp_ns: int, lifetime_ns: int) -> bytes:
+    """A ``foxglove.SceneUpdate`` with one cube per object, entity id = track id.
+
+    ``lifetime_ns`` makes a box vanish once its track stops being updated (0 = forever).
+    """
+    entities = []
+    for obj in objects:
+        cls = class_by_id(obj.class_id)
+        r, g, b, a = cls.color
+        cx, cy, cz = obj.center
+        qx, qy, qz, qw = obj.orientation
+        pose = Pose(position=Vector3(x=cx, y=cy, z=cz), orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))
+        sx, sy, sz = obj.size
+        label_pose = Pose(position=Vector3(x=cx, y=cy, z=cz + sz / 2 + 0.3),
+                          orientation=Quaternion(x=0, y=0, z=0, w=1))
+        entities.append(
+            SceneEntity(
+                timestamp=_timestamp(timestamp_ns),
+                frame_id=SENSOR_FRAME,
+                id=str(obj.track_id),
+                lifetime=_duration(lifetime_ns),
+                frame_locked=False,
+                metadata=[
+                    KeyValuePair(key="class", value=cls.name),
+                    KeyValuePair(key="num_points", value=str(obj.num_points)),
+                    KeyValuePair(key="visible", value=str(obj.visible).lower()),
+                ],
+                cubes=[CubePrimitive(pose=pose, size=Vector3(x=sx, y=sy, z=sz),
+                                     color=Color(r=r, g=g, b=b, a=a))],
+                texts=[TextPrimitive(pose=label_pose, billboard=True, font_size=14,
+                                     scale_invariant=True, color=Color(r=1, g=1, b=1, a=1),
+                                     text=f"{cls.name} #{obj.track_id}")],
+            )
+        )
+    return SceneUpdate(entities=entities).SerializeToString()
+
+
+def encode_objects(objects: tuple[ObjectLabel, ...], timestamp_ns: int) -> bytes:
+    """The ``skyscan.ObjectLabels`` JSON message of a frame."""
+    doc = {"timestamp_ns": int(timestamp_ns), "frame_id": SENSOR_FRAME,
+           "objects": [o.to_json() for o in objects]}
+    return json.dumps(doc, separators=(",", ":")).encode()
+
+
+def decode_objects(data: bytes) -> tuple[ObjectLabel, ...]:
+    """Object labels from a ``skyscan.ObjectLabels`` JSON message."""
+    doc = json.loads(data)
+    return tuple(ObjectLabel.from_json(o) for o in doc["objects"])

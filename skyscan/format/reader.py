@@ -1,0 +1,204 @@
+"""Read sequence files and dataset folders, streaming one frame at a time."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+from mcap.exceptions import McapError
+from mcap.reader import SeekingReader
+
+from ..errors import ChecksumError, FormatError, ManifestError, MissingTopicError, NotMcapError, \
+    TruncatedFileError
+from ..frame import Frame, ObjectLabel, SequenceInfo
+from . import codec
+from .atomic import sha256_file
+from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest
+from .topics import (
+    BOXES_TOPIC,
+    CONFIG_ATTACHMENT,
+    METADATA_NAME,
+    OBJECTS_TOPIC,
+    POINTS_TOPIC,
+    REQUIRED_TOPICS,
+    TF_TOPIC,
+)
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+_FRAME_TOPICS = (TF_TOPIC, POINTS_TOPIC, OBJECTS_TOPIC)
+
+
+def check_container(path: Path) -> None:
+    """Tell a foreign file from a truncated one by the MCAP magic at both ends."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        with open(path, "rb") as f:
+            head = f.read(len(MCAP_MAGIC))
+            f.seek(max(0, size - len(MCAP_MAGIC)))
+            tail = f.read(len(MCAP_MAGIC))
+    except FileNotFoundError:
+        raise FormatError(f"{path}: no such file") from None
+    if head != MCAP_MAGIC:
+        raise NotMcapError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
+    if size < 2 * len(MCAP_MAGIC) or tail != MCAP_MAGIC:
+        raise TruncatedFileError(f"{path}: truncated MCAP file ({size} bytes, no closing magic); "
+                                 "it was cut short while being written or copied")
+
+
+class SequenceReader:
+    """One sequence file of format v1.
+
+    Opening checks the container, the ``skyscan`` metadata record, its format version and the
+    required topics; frames are then read lazily, a chunk at a time.
+
+    Attributes
+    ----------
+    path : Path
+    info : SequenceInfo
+    num_frames : int
+        From the file's statistics (messages on ``/lidar/points``).
+    """
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        check_container(self.path)
+        self._file = open(self.path, "rb")
+        try:
+            self._reader = SeekingReader(self._file)
+            summary = self._reader.get_summary()
+            if summary is None:
+                raise TruncatedFileError(f"{self.path}: MCAP file has no summary section")
+            topics = {c.topic: c.id for c in summary.channels.values()}
+            missing = [t for t in REQUIRED_TOPICS if t not in topics]
+            if missing:
+                raise MissingTopicError(f"{self.path}: missing required topic(s) {', '.join(missing)}")
+            meta = [m for m in self._reader.iter_metadata() if m.name == METADATA_NAME]
+            if not meta:
+                raise FormatError(f"{self.path}: no '{METADATA_NAME}' metadata record")
+            m = meta[0].metadata
+            check_format_version(m.get("format_version", "?"), str(self.path))
+            try:
+                self.info = SequenceInfo(
+                    sequence_id=m["sequence_id"], format_version=m["format_version"],
+                    skyscan_version=m["skyscan_version"], generator=m["generator"],
+                    preset=m["preset"], seed=int(m["seed"]), config_sha256=m["config_sha256"],
+                    sensor=m["sensor"],
+                )
+            except KeyError as e:
+                raise FormatError(f"{self.path}: metadata record lacks {e.args[0]!r}") from None
+            counts = summary.statistics.channel_message_counts if summary.statistics else {}
+            self.num_frames = int(counts.get(topics[POINTS_TOPIC], 0))
+            self.topic_counts = {t: int(counts.get(cid, 0)) for t, cid in topics.items()}
+        except McapError as e:
+            self._file.close()
+            raise FormatError(f"{self.path}: unreadable MCAP ({e})") from None
+        except Exception:
+            self._file.close()
+            raise
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> "SequenceReader":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def config_yaml(self) -> str:
+        """The resolved config attached to the file."""
+        for a in self._reader.iter_attachments():
+            if a.name == CONFIG_ATTACHMENT:
+                return a.data.decode()
+        raise FormatError(f"{self.path}: no {CONFIG_ATTACHMENT} attachment")
+
+    def _messages(self, topics) -> Iterator[tuple[str, int, bytes]]:
+        try:
+            for _, channel, message in self._reader.iter_messages(topics=topics):
+                yield channel.topic, message.log_time, message.data
+        except McapError as e:
+            raise FormatError(f"{self.path}: corrupt MCAP data ({e})") from None
+
+    def __iter__(self) -> Iterator[Frame]:
+        """Frames in time order, decoded one at a time."""
+        current: dict[str, bytes] = {}
+        t_current = None
+        for topic, t, data in self._messages(_FRAME_TOPICS):
+            if t_current is not None and t != t_current:
+                yield self._frame(t_current, current)
+                current = {}
+            t_current = t
+            current[topic] = data
+        if t_current is not None:
+            yield self._frame(t_current, current)
+
+    def _frame(self, t: int, msgs: dict[str, bytes]) -> Frame:
+        missing = [topic for topic in _FRAME_TOPICS if topic not in msgs]
+        if missing:
+            raise FormatError(f"{self.path}: frame at {t} ns lacks {', '.join(missing)}")
+        try:
+            return Frame(timestamp_ns=t, sensor_pose=codec.decode_tf(msgs[TF_TOPIC]),
+                         points=codec.decode_points(msgs[POINTS_TOPIC]),
+                         objects=codec.decode_objects(msgs[OBJECTS_TOPIC]))
+        except (ValueError, KeyError, TypeError) as e:
+            raise FormatError(f"{self.path}: frame at {t} ns does not decode ({e})") from None
+
+    def iter_objects(self) -> Iterator[tuple[int, tuple[ObjectLabel, ...]]]:
+        """(timestamp_ns, labels) per frame, without decoding points."""
+        for _, t, data in self._messages([OBJECTS_TOPIC]):
+            yield t, codec.decode_objects(data)
+
+
+class Dataset:
+    """A dataset folder: ``dataset.yaml`` plus ``sequences/*.mcap``.
+
+    Nothing but the manifest is read on opening; sequences open on demand.
+    """
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+        self.manifest: Manifest = load_manifest(self.root)
+
+    @property
+    def sequence_ids(self) -> list[str]:
+        return [s.id for s in self.manifest.sequences]
+
+    def path_of(self, sequence_id: str) -> Path:
+        for s in self.manifest.sequences:
+            if s.id == sequence_id:
+                return self.root / SEQUENCES_DIR / s.file
+        raise ManifestError(f"{self.root}: no sequence {sequence_id!r} in the manifest")
+
+    def open(self, sequence_id: str) -> SequenceReader:
+        path = self.path_of(sequence_id)
+        if not path.is_file():
+            raise ManifestError(f"{self.root / 'dataset.yaml'}: names {path.relative_to(self.root)}, "
+                                "which does not exist")
+        return SequenceReader(path)
+
+    def frames(self, sequence_id: str) -> Iterator[Frame]:
+        """Stream the frames of one sequence."""
+        with self.open(sequence_id) as r:
+            yield from r
+
+    def split(self, name: str) -> list[str]:
+        if name not in self.manifest.splits:
+            raise ManifestError(f"{self.root}: no split {name!r}; has {', '.join(self.manifest.splits)}")
+        return list(self.manifest.splits[name])
+
+    def verify_checksums(self) -> None:
+        """Raise :class:`ChecksumError` for the first file whose sha256 differs from the manifest."""
+        for s in self.manifest.sequences:
+            path = self.root / SEQUENCES_DIR / s.file
+            if not path.is_file():
+                raise ManifestError(f"{self.root / 'dataset.yaml'}: names {SEQUENCES_DIR}/{s.file}, "
+                                    "which does not exist")
+            got = sha256_file(path)
+            if got != s.sha256:
+                raise ChecksumError(f"{path}: sha256 {got[:16]}… does not match the manifest's "
+                                    f"{s.sha256[:16]}…")
+
+
+def open_dataset(root: Path) -> Dataset:
+    return Dataset(root)

@@ -1,0 +1,21 @@
+"""Versions: of skyscan itself and of the dataset format it writes."""
+
+from __future__ import annotations
+
+from importlib import metadata
+
+#: Semver of the MCAP dataset format. Readers accept the same major and refuse another.
+FORMAT_VERSION = "1.0.0"
+
+try:
+    __version__ = metadata.version("skyscan")
+except metadata.PackageNotFoundError:  # running from a source tree that was never installed
+    __version__ = "0.0.0+unknown"
+
+
+def major(version: str) -> int:
+    """The major number of a semver string; ValueError if it is not one."""
+    head = str(version).split(".", 1)[0]
+    if not head.isdigit():
+        raise ValueError(f"not a semantic version: {version!r}")
+    return int(head)

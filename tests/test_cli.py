@@ -1,0 +1,54 @@
+"""The CLI: one clear line on stderr and a non-zero exit for every error."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from skyscan.bench.cli import main
+
+
+def test_info_prints_counts(dataset: Path, capsys):
+    assert main(["info", str(dataset)]) == 0
+    out = capsys.readouterr().out
+    assert "sequences 2 (train 1, test 1)" in out and "frames    6" in out
+    assert "points    3000" in out
+    # two tracks per sequence: one drone (visible), one tree (not)
+    assert main(["info", str(dataset), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["classes"]["drone"] == {"labels": 6, "tracks": 2, "visible": 6, "points": 42 * 6}
+    assert s["classes"]["tree"] == {"labels": 6, "tracks": 2, "visible": 0, "points": 0}
+
+
+def test_validate_ok_and_bad(dataset: Path, capsys):
+    assert main(["validate", str(dataset), "--checksums"]) == 0
+    assert "valid (2 sequences, 6 frames, checksums verified)" in capsys.readouterr().out
+    (dataset / "sequences" / "seq001.mcap").write_bytes(b"junk")
+    assert main(["validate", str(dataset)]) == 1
+    err = capsys.readouterr().err
+    assert "seq001.mcap: not an MCAP file" in err and "INVALID" in err
+
+
+def test_error_is_one_line_and_verbose_adds_traceback(tmp_path: Path):
+    cmd = [sys.executable, "-m", "skyscan.bench.cli", "info", str(tmp_path / "nothing")]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    assert out.returncode == 1
+    assert out.stderr.strip().splitlines() == [f"skyscan info: error: {tmp_path / 'nothing'}: no such "
+                                               "dataset folder"]
+    out = subprocess.run(cmd + ["--verbose"], capture_output=True, text=True)
+    assert out.returncode == 1 and "Traceback" in out.stderr
+
+
+@pytest.mark.parametrize("argv", [["run", "m", "--dataset", "d", "--out", "o"], ["evaluate", "r"],
+                                  ["bench", "quick", "--out", "o"], ["view", "p"]])
+def test_pending_subcommands_say_so(argv, capsys):
+    assert main(argv) == 1
+    assert "is not available yet" in capsys.readouterr().err
+
+
+def test_methods_lists_without_error(capsys):
+    assert main(["methods"]) == 0

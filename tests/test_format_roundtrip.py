@@ -1,0 +1,115 @@
+"""Frames built here -> dataset on disk -> read back equal, field by field, dtype by dtype."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+from skyscan.format import Dataset, SequenceReader, validate_dataset
+from skyscan.frame import POINT_FIELDS
+
+from conftest import make_frames
+
+
+def test_round_trip_field_by_field(dataset: Path):
+    ds = Dataset(dataset)
+    assert ds.sequence_ids == ["seq000", "seq001"]
+    assert ds.split("train") == ["seq000"] and ds.split("test") == ["seq001"]
+    for k, sid in enumerate(ds.sequence_ids):
+        want = make_frames(seed=k)
+        got = list(ds.frames(sid))
+        assert len(got) == len(want)
+        for g, w in zip(got, want):
+            assert g.timestamp_ns == w.timestamp_ns
+            np.testing.assert_allclose(g.sensor_pose, w.sensor_pose, atol=1e-12)
+            for name, (dtype, _, _, _) in POINT_FIELDS.items():
+                a, b = getattr(g.points, name), getattr(w.points, name)
+                assert a.dtype == dtype == b.dtype, name
+                assert a.flags["C_CONTIGUOUS"], name
+                np.testing.assert_array_equal(a, b, err_msg=name)
+            assert g.objects == w.objects  # frozen dataclasses: every label field, exactly
+
+
+def test_manifest_counts_and_metadata(dataset: Path):
+    ds = Dataset(dataset)
+    m = ds.manifest
+    assert [s.frames for s in m.sequences] == [3, 3]
+    assert [s.points for s in m.sequences] == [1500, 1500]
+    with ds.open("seq001") as r:
+        assert r.info.sequence_id == "seq001" and r.info.seed == 7
+        assert r.num_frames == 3
+        assert r.config_yaml() == "handmade: true\n"
+    assert validate_dataset(dataset, checksums=True).ok
+    assert not (dataset / ".skyscan-journal.jsonl").exists()
+
+
+def test_empty_frame_round_trips(tmp_path: Path):
+    from skyscan.format import write_sequence
+    from skyscan.frame import Frame, Points
+
+    from conftest import make_info
+
+    path = tmp_path / "empty.mcap"
+    write_sequence(path, make_info("empty"), [Frame(5, np.eye(4), Points.empty(), ())], "{}\n")
+    (frame,) = list(SequenceReader(path))
+    assert len(frame.points) == 0 and frame.objects == () and frame.timestamp_ns == 5
+
+
+def test_decodes_with_plain_mcap_and_protobuf_decoder(dataset: Path):
+    """Another implementation (mcap + mcap_protobuf's dynamic decoder) reads what we wrote."""
+    path = dataset / "sequences" / "seq000.mcap"
+    want = make_frames(seed=0)
+    seen = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, message in reader.iter_messages():
+            seen.setdefault(channel.topic, []).append((schema.name, schema.encoding, message))
+        for schema, channel, message, decoded in reader.iter_decoded_messages(
+                topics=["/lidar/points", "/tf", "/labels/boxes"]):
+            i = (message.log_time - 1_000_000_000) // 100_000_000
+            if channel.topic == "/lidar/points":
+                assert decoded.point_stride == 28 and decoded.frame_id == "lidar"
+                fields = {fl.name: fl.offset for fl in decoded.fields}
+                x = np.frombuffer(decoded.data, np.float32).reshape(-1, 7)[:, fields["x"] // 4]
+                np.testing.assert_array_equal(x, want[i].points.xyz[:, 0])
+            elif channel.topic == "/tf":
+                assert (decoded.parent_frame_id, decoded.child_frame_id) == ("world", "lidar")
+                assert decoded.translation.z == pytest.approx(1.8)
+            else:
+                ids = sorted(e.id for e in decoded.entities)
+                assert ids == ["1", "2"]
+                drone = next(e for e in decoded.entities if e.id == "1")
+                assert drone.cubes[0].size.x == pytest.approx(0.6)
+                assert drone.lifetime.nanos == 150_000_000
+    assert {t: {s[:2] for s in v} for t, v in seen.items()} == {
+        "/lidar/points": {("foxglove.PointCloud", "protobuf")},
+        "/labels/boxes": {("foxglove.SceneUpdate", "protobuf")},
+        "/tf": {("foxglove.FrameTransform", "protobuf")},
+        "/labels/objects": {("skyscan.ObjectLabels", "jsonschema")},
+    }
+    labels = json.loads(seen["/labels/objects"][0][2].data)
+    assert labels["objects"][0]["class"] == "drone" and labels["objects"][1]["num_points"] == 0
+
+
+def _rerun() -> str:
+    exe = Path(sys.executable).with_name("rerun")
+    return str(exe) if exe.exists() else (shutil.which("rerun") or "")
+
+
+@pytest.mark.skipif(not _rerun(), reason="the rerun binary ships with rerun-sdk")
+def test_rerun_mcap_check_passes(dataset: Path):
+    for path in sorted((dataset / "sequences").glob("*.mcap")):
+        out = subprocess.run([_rerun(), "mcap", "check", "--full", str(path)],
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, out.stdout + out.stderr
+        for topic in ("/lidar/points", "/labels/boxes", "/tf", "/labels/objects"):
+            line = next(ln for ln in out.stdout.splitlines() if topic in ln)
+            assert line.split()[0] == "ok", line
