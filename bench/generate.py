@@ -1,0 +1,36 @@
+"""``skyscan generate``: a preset or YAML to a dataset folder, with a progress bar."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from skyscan.generators.dataset import generate_dataset
+from skyscan.generators.presets import resolve
+
+from .progress import progress
+
+
+def run_generate(args: argparse.Namespace) -> int:
+    cfg, preset = resolve(args.config, seed=args.seed)
+    mode = "overwrite" if args.overwrite else "resume" if args.resume else "new"
+    n = sum(g.count for g in cfg.groups)
+    bar = progress(n, f"generate {cfg.name}", enabled=False if args.no_progress else None)
+
+    def on_progress(done: int, total: int) -> None:
+        bar.n = done
+        bar.refresh()
+
+    t0 = time.perf_counter()
+    try:
+        manifest = generate_dataset(cfg, args.out, preset=preset, mode=mode, workers=args.workers,
+                                    executor=args.executor, on_progress=on_progress)
+    finally:
+        bar.close()
+    dt = time.perf_counter() - t0
+    frames = sum(s.frames for s in manifest.sequences)
+    points = sum(s.points for s in manifest.sequences)
+    print(f"wrote {args.out}: {len(manifest.sequences)} sequences, {frames} frames, {points} points "
+          f"in {dt:.1f} s (seed {cfg.seed})", file=sys.stderr)
+    return 0

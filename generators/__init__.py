@@ -1,0 +1,1 @@
+"""Procedural scenes, sensor models and ray casting, sequences and presets for skyscan datasets."""

@@ -1,0 +1,133 @@
+"""Generate a whole dataset: plan its sequences, spawn their seeds, write them on a worker pool.
+
+Determinism: sequence seeds are spawned, in plan order, from one ``SeedSequence(config.seed)``, and
+every sequence is generated from its own seed alone, so the points and labels do not depend on the
+worker count or on the order in which workers finish.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from skyscan.config import config_sha256, dump_yaml, to_dict
+from skyscan.errors import NotAvailableError
+from skyscan.format import DatasetWriter, Manifest, SequenceRecord, SequenceWriter
+from skyscan.frame import SequenceInfo
+from skyscan.version import FORMAT_VERSION, __version__
+
+from .config import GeneratorConfig, GroupConfig
+from .sequence import frame_period_ns, generate_frames
+
+GENERATOR_NAME = "skyscan.generators"
+
+
+@dataclass(frozen=True)
+class SequenceJob:
+    """Everything a worker needs to write one sequence file."""
+
+    sequence_id: str
+    group: GroupConfig
+    seed: np.random.SeedSequence
+    path: Path
+    info: SequenceInfo
+    config_yaml: str
+
+
+def plan(cfg: GeneratorConfig) -> list[tuple[str, GroupConfig]]:
+    """(sequence id, group) of every sequence, in the dataset's order."""
+    return [(f"{g.name}-{j:05d}", g) for g in cfg.groups for j in range(g.count)]
+
+
+def splits(cfg: GeneratorConfig) -> dict[str, list[str]]:
+    """train/test membership: per group, a seeded shuffle cut at ``train_fraction``."""
+    out: dict[str, list[str]] = {"train": [], "test": []}
+    rng = np.random.default_rng(np.random.SeedSequence(cfg.seed, spawn_key=(0x5B117,)))
+    for g in cfg.groups:
+        ids = [f"{g.name}-{j:05d}" for j in range(g.count)]
+        if g.split != "auto":
+            out[g.split] += ids
+            continue
+        perm = rng.permutation(len(ids))
+        n_train = int(round(cfg.train_fraction * len(ids)))
+        out["train"] += [ids[k] for k in sorted(perm[:n_train])]
+        out["test"] += [ids[k] for k in sorted(perm[n_train:])]
+    return out
+
+
+def write_job(job: SequenceJob) -> SequenceRecord:
+    """Generate and write one sequence (runs in a worker process)."""
+    with SequenceWriter(job.path, job.info, job.config_yaml,
+                        box_lifetime_ns=frame_period_ns(job.group) * 3 // 2) as w:
+        for frame in generate_frames(job.group, job.seed):
+            w.write(frame)
+    assert w.record is not None
+    return w.record
+
+
+def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode: str = "new",
+                     workers: int | None = None, executor: str = "local",
+                     on_progress: Callable[[int, int], None] | None = None) -> Manifest:
+    """Write the dataset ``cfg`` describes to ``out`` and return its manifest.
+
+    Parameters
+    ----------
+    mode : {"new", "overwrite", "resume"}
+        See :class:`skyscan.format.DatasetWriter`.
+    workers : int, optional
+        Processes; default the machine's cores. 1 runs in this process.
+    on_progress : callable(done, total), optional
+        Called after every sequence (including those kept from an interrupted run).
+    """
+    if executor != "local":
+        raise NotAvailableError(f"executor {executor!r} is not available yet (it lands with the bench "
+                                "issue); use --executor local")
+    config_yaml = dump_yaml(cfg)
+    digest = config_sha256(cfg)
+    writer = DatasetWriter(Path(out), digest, mode=mode)  # type: ignore[arg-type]
+    planned = plan(cfg)
+    seeds = np.random.SeedSequence(cfg.seed).spawn(len(planned))
+    jobs = []
+    for (sid, group), seed in zip(planned, seeds):
+        if sid in writer.completed:
+            continue
+        info = SequenceInfo(sequence_id=sid, format_version=FORMAT_VERSION, skyscan_version=__version__,
+                            generator=GENERATOR_NAME, preset=preset, seed=int(seed.generate_state(1)[0]),
+                            config_sha256=digest, sensor=group.sensor.model)
+        jobs.append(SequenceJob(sid, group, seed, writer.sequence_path(sid), info, config_yaml))
+    total, done = len(planned), len(planned) - len(jobs)
+    if on_progress:
+        on_progress(done, total)
+    workers = workers or os.cpu_count() or 1
+    if workers == 1 or len(jobs) <= 1:
+        for job in jobs:
+            writer.add(write_job(job))
+            done += 1
+            if on_progress:
+                on_progress(done, total)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            pending = set()
+            queue = iter(jobs)
+            for job in queue:  # keep a bounded number in flight, so an interrupt loses little
+                pending.add(pool.submit(write_job, job))
+                if len(pending) >= 4 * workers:
+                    break
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    writer.add(f.result())
+                    done += 1
+                    if on_progress:
+                        on_progress(done, total)
+                    nxt = next(queue, None)
+                    if nxt is not None:
+                        pending.add(pool.submit(write_job, nxt))
+    return writer.finish(name=cfg.name, dataset_version=cfg.dataset_version, seed=cfg.seed,
+                         preset=preset, config=to_dict(cfg), order=[s for s, _ in planned],
+                         splits=splits(cfg))

@@ -1,0 +1,80 @@
+"""Random scene layout: trees, primitives and drones over the field, none overlapping."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skyscan.errors import LayoutError
+
+from . import meshes
+from .config import SceneConfig
+from .meshes import ObjectMesh
+from .scene import SceneObject, boxes_overlap
+from .trajectories import static
+
+
+def random_drone_mesh(rng: np.random.Generator, cfg: SceneConfig) -> ObjectMesh:
+    rotors = 6 if rng.random() < cfg.hexacopter_fraction else 4
+    return meshes.drone(rng, float(rng.uniform(*cfg.drone_span_m)), rotors)
+
+
+def _count(rng: np.random.Generator, lo_hi: tuple[int, int]) -> int:
+    return int(rng.integers(lo_hi[0], lo_hi[1] + 1))
+
+
+def object_meshes(rng: np.random.Generator, cfg: SceneConfig, drones: bool = True) -> list[ObjectMesh]:
+    """The meshes of one random scene, largest first (trees, primitives, then drones)."""
+    out = []
+    for _ in range(_count(rng, cfg.trees)):
+        out.append(meshes.tree(rng, float(rng.uniform(*cfg.tree_height_m)),
+                               float(rng.uniform(*cfg.canopy_radius_m)),
+                               float(rng.uniform(*cfg.leaf_density_per_m3))))
+    for _ in range(_count(rng, cfg.primitives)):
+        kind = cfg.primitive_kinds[int(rng.integers(len(cfg.primitive_kinds)))]
+        out.append(meshes.primitive(rng, kind, float(rng.uniform(*cfg.primitive_size_m))))
+    if drones:
+        for _ in range(_count(rng, cfg.drones)):
+            out.append(random_drone_mesh(rng, cfg))
+    return out
+
+
+def place(rng: np.random.Generator, cfg: SceneConfig, mesh_list: list[ObjectMesh],
+          fixed: list[SceneObject] = (), first_track_id: int = 1,
+          sweep_times: np.ndarray | None = None) -> list[SceneObject]:
+    """Place ``mesh_list`` uniformly over the field, none within ``margin_m`` of another.
+
+    Ground objects stand on z = 0; drones hover at an altitude from ``drone_altitude_m``. Objects
+    in ``fixed`` (for example a scenario's moving drones) are obstacles too, over their swept
+    bounds at ``sweep_times``. Each object gets ``max_tries`` draws; if one cannot be placed, a
+    :class:`LayoutError` says which and why.
+    """
+    half = cfg.field_size_m / 2
+    times = np.array([0.0]) if sweep_times is None else np.asarray(sweep_times)
+    taken = [o.world_bounds(times) for o in fixed]
+    placed: list[SceneObject] = []
+    for i, mesh in enumerate(mesh_list):
+        lo, hi = mesh.bounds
+        reach = float(np.hypot(np.abs([lo[0], hi[0]]).max(), np.abs([lo[1], hi[1]]).max()))
+        is_drone = mesh.kind in ("quadcopter", "hexacopter")
+        for _ in range(cfg.max_tries):
+            xy = rng.uniform(-half + reach, half - reach, 2) if half > reach else None
+            if xy is None:
+                break
+            if np.hypot(*xy) < cfg.sensor_clearance_m + reach:
+                continue
+            z = float(rng.uniform(*cfg.drone_altitude_m)) if is_drone else 0.0
+            obj = SceneObject(first_track_id + i, mesh, static((xy[0], xy[1], z), rng.uniform(0, 2 * np.pi)))
+            bounds = obj.world_bounds(0.0)
+            if not any(boxes_overlap(bounds, b, cfg.margin_m) for b in taken):
+                placed.append(obj)
+                taken.append(bounds)
+                break
+        else:
+            raise LayoutError(
+                f"cannot place object {i + 1} of {len(mesh_list)} ({mesh.kind}, {2 * reach:.1f} m wide) "
+                f"in a {cfg.field_size_m:g} m field after {cfg.max_tries} tries: {len(taken)} objects "
+                f"already fill it; lower the object counts or enlarge scene.field_size_m")
+        if xy is None:
+            raise LayoutError(f"object {i + 1} ({mesh.kind}, {2 * reach:.1f} m wide) does not fit in a "
+                              f"{cfg.field_size_m:g} m field")
+    return placed

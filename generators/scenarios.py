@@ -1,0 +1,115 @@
+"""Scenarios: which objects a sequence has and how its drones move."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import GroupConfig, MotionConfig, SceneConfig
+from .layout import object_meshes, place, random_drone_mesh
+from . import meshes
+from .scene import SceneObject
+from .trajectories import Segment, Trajectory, linear, static
+
+
+def _jitter(rng: np.random.Generator, m: MotionConfig, duration_s: float) -> tuple[Segment, ...]:
+    """1-s segments of small random acceleration: nearly constant velocity."""
+    n = int(np.ceil(duration_s)) + 1
+    j = m.jitter_mps2
+    return tuple(Segment(1.0, float(rng.normal(0, j)), float(rng.normal(0, j / 10)),
+                         float(rng.normal(0, j / 3))) for _ in range(n))
+
+
+def _maneuvers(rng: np.random.Generator, m: MotionConfig, duration_s: float) -> tuple[Segment, ...]:
+    """A random programme of straight legs, turns, speed changes and climbs."""
+    segs, t = [], 0.0
+    while t < duration_s + 1:
+        kind = rng.choice(["straight", "turn", "speed", "climb"])
+        d = float(rng.uniform(0.8, 2.0))
+        if kind == "straight":
+            segs.append(Segment(d))
+        elif kind == "turn":
+            rate = np.deg2rad(rng.uniform(*m.turn_rate_dps)) * rng.choice([-1, 1])
+            segs.append(Segment(d, turn_rate_rps=float(rate)))
+        elif kind == "speed":
+            segs.append(Segment(d, accel_mps2=float(rng.uniform(1, 3) * rng.choice([-1, 1]))))
+        else:  # climb then level off, so altitude changes by a bounded amount
+            a = float(rng.uniform(0.5, 1.5) * rng.choice([-1, 1]))
+            segs += [Segment(d / 2, climb_accel_mps2=a), Segment(d / 2, climb_accel_mps2=-a)]
+        t += d
+    return tuple(segs)
+
+
+def _tangential_start(rng, m: MotionConfig, altitude: float):
+    r = float(rng.uniform(*m.range_m))
+    az = float(rng.uniform(0, 2 * np.pi))
+    heading = az + np.pi / 2 * rng.choice([-1, 1]) + rng.normal(0, 0.3)
+    return (r * np.cos(az), r * np.sin(az), altitude), float(heading)
+
+
+def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: float) -> list[SceneObject]:
+    """The scenario's own objects (track ids from 1): its drones, and the tree of a canopy pass."""
+    scene, m, mount_h = group.scene, group.motion, group.sensor.mount.height_m
+    alt_range = m.altitude_m or scene.drone_altitude_m
+    speed = lambda: float(rng.uniform(*m.speed_mps))  # noqa: E731
+    s = group.scenario
+    objs: list[SceneObject] = []
+    if s == "static":
+        return objs
+    if s in ("linear", "maneuver"):
+        n = int(rng.integers(scene.drones[0], scene.drones[1] + 1))
+        for i in range(n):
+            start, heading = _tangential_start(rng, m, float(rng.uniform(*alt_range)))
+            segs = _jitter(rng, m, duration_s) if s == "linear" else _maneuvers(rng, m, duration_s)
+            objs.append(SceneObject(i + 1, random_drone_mesh(rng, scene),
+                                    Trajectory(start, heading, speed(), 0.0, segs)))
+    elif s == "canopy_pass":
+        height = float(rng.uniform(*scene.tree_height_m))
+        radius = float(rng.uniform(*scene.canopy_radius_m))
+        tree = meshes.tree(rng, height, radius, float(rng.uniform(*scene.leaf_density_per_m3)))
+        r = float(rng.uniform(*m.range_m))
+        az = np.deg2rad(group.sensor.mount.yaw_deg) + rng.normal(0, 0.1)  # in front of the mount
+        u = np.array([np.cos(az), np.sin(az)])
+        closest = u * (r - float(rng.uniform(*m.canopy_offset)) * radius)
+        v = speed()
+        heading = az + np.pi / 2 * rng.choice([-1, 1])
+        direction = np.array([np.cos(heading), np.sin(heading)])
+        alt = height * (1 - 0.55 / 2) if m.altitude_m is None else float(rng.uniform(*m.altitude_m))
+        start = closest - direction * v * duration_s / 2
+        objs.append(SceneObject(1, random_drone_mesh(rng, scene), linear((*start, alt), heading, v)))
+        objs.append(SceneObject(2, tree, static((u[0] * r, u[1] * r, 0.0), rng.uniform(0, 2 * np.pi))))
+    elif s == "crossing":
+        n = int(rng.integers(m.drones[0], m.drones[1] + 1))
+        r = float(rng.uniform(*m.range_m))
+        az = float(rng.uniform(0, 2 * np.pi))
+        cross = np.array([r * np.cos(az), r * np.sin(az)])
+        base_alt = float(rng.uniform(*alt_range))
+        base_heading = float(rng.uniform(0, 2 * np.pi))
+        for i in range(n):
+            heading = base_heading + i * np.pi / n + rng.normal(0, 0.1)
+            v = speed()
+            direction = np.array([np.cos(heading), np.sin(heading)])
+            start = cross - direction * v * duration_s / 2
+            objs.append(SceneObject(i + 1, random_drone_mesh(rng, scene),
+                                    linear((*start, base_alt + 1.2 * i), heading, v)))
+    elif s == "range_sweep":
+        r0 = float(m.range_m[0])
+        az = float(rng.uniform(0, 2 * np.pi))
+        alt = mount_h + float(rng.normal(0, 0.1)) if m.altitude_m is None else float(rng.uniform(*m.altitude_m))
+        start = (r0 * np.cos(az), r0 * np.sin(az), alt)
+        objs.append(SceneObject(1, random_drone_mesh(rng, scene), linear(start, az, speed())))
+    return objs
+
+
+def build_objects(rng: np.random.Generator, group: GroupConfig, duration_s: float,
+                  frame_times_s: np.ndarray) -> list[SceneObject]:
+    """All objects of one sequence: the scenario's, then the random background around them."""
+    objs = scenario_objects(rng, group, duration_s)
+    if group.background or group.scenario == "static":
+        with_drones = group.scenario == "static"
+        bg = object_meshes(rng, group.scene, drones=with_drones)
+        objs += place(rng, group.scene, bg, fixed=objs, first_track_id=len(objs) + 1,
+                      sweep_times=frame_times_s)
+    return objs
+
+
+__all__ = ["SceneConfig", "build_objects", "scenario_objects"]

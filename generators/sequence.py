@@ -1,0 +1,113 @@
+"""Generate one sequence: build its objects, then scan them sweep by sweep.
+
+The steps of :func:`generate_frames`, per sweep:
+
+1. cast every ray of the sweep against the static objects (one Embree scene);
+2. cast each moving object at the rays' own firing times (in its local frame);
+3. turn the nearest hits into returns: range noise, dropout, range limits, intensity;
+4. label each object: its points, and its box at the median firing time of those points.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from skyscan.frame import Frame, ObjectLabel, Points
+
+from .config import GroupConfig
+from .raycast import Hits, MovingCaster, StaticCaster
+from .returns import returns
+from .scenarios import build_objects
+from .scene import SceneObject
+from .sensors import SensorModel, sensor_model, sweep_rays
+
+#: Timestamp of the first sweep of every sequence (2023-11-14T22:13:20Z), so that viewers show a date.
+EPOCH_NS = 1_700_000_000_000_000_000
+
+
+def mount_pose(group: GroupConfig) -> np.ndarray:
+    """4x4 world <- sensor transform of the group's mount."""
+    m = group.sensor.mount
+    pose = np.eye(4)
+    # pitch > 0 lifts the forward axis: a rotation of -pitch about +y
+    pose[:3, :3] = Rotation.from_euler("ZYX", [m.yaw_deg, -m.pitch_deg, m.roll_deg], degrees=True).as_matrix()
+    pose[:3, 3] = (0.0, 0.0, m.height_m)
+    return pose
+
+
+def range_limits(group: GroupConfig, model: SensorModel) -> tuple[float, float]:
+    s = group.sensor
+    return (model.min_range_m if s.min_range_m is None else s.min_range_m,
+            model.max_range_m if s.max_range_m is None else s.max_range_m)
+
+
+def frame_period_ns(group: GroupConfig) -> int:
+    return int(round(1e9 / group.sensor.rotation_hz))
+
+
+def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep_ns: int,
+                  pose: np.ndarray) -> tuple[ObjectLabel, ...]:
+    """One label per object, in the sensor frame, at the median firing time of its points."""
+    R_s, origin = pose[:3, :3], pose[:3, 3]
+    labels = []
+    order = np.argsort(points.instance, kind="stable")
+    inst_sorted = points.instance[order]
+    for o in objects:
+        lo, hi = np.searchsorted(inst_sorted, [o.track_id, o.track_id + 1])
+        n = int(hi - lo)
+        t_ns = int(np.median(points.t_offset_ns[order[lo:hi]])) if n else sweep_ns // 2
+        centre, size, quat, vel = o.box(t0_s + t_ns * 1e-9)
+        q = Rotation.from_matrix(R_s.T @ Rotation.from_quat(quat).as_matrix()).as_quat()
+        labels.append(ObjectLabel(
+            track_id=o.track_id, class_id=o.class_id,
+            center=tuple(float(v) for v in R_s.T @ (centre - origin)),
+            size=tuple(float(v) for v in size), orientation=tuple(float(v) for v in q),
+            velocity=tuple(float(v) for v in R_s.T @ vel), t_offset_ns=t_ns, num_points=n,
+            visible=n > 0))
+    return tuple(labels)
+
+
+def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
+                    objects: list[SceneObject] | None = None) -> Iterator[Frame]:
+    """The frames of one sequence of ``group``, reproducible from ``seed``.
+
+    ``objects`` replaces the scenario's random objects (tests build scenes by hand).
+    """
+    rng = np.random.default_rng(seed)
+    sensor = group.sensor
+    model = sensor_model(sensor.model)
+    rays = sweep_rays(model, sensor.rotation_hz)
+    period_ns = frame_period_ns(group)
+    period_s = period_ns * 1e-9
+    frame_t = np.arange(group.frames + 1) * period_s
+    if objects is None:
+        objects = build_objects(rng, group, group.frames * period_s, frame_t)
+    min_r, max_r = range_limits(group, model)
+    pose = mount_pose(group)
+    origin = pose[:3, 3]
+    dirs_world = np.ascontiguousarray(rays.directions @ pose[:3, :3].T.astype(np.float32))
+    origins = np.ascontiguousarray(np.broadcast_to(origin.astype(np.float32), dirs_world.shape))
+    ground = 1.5 * max_r if group.scene.ground else None
+    static = StaticCaster([o for o in objects if not o.moving], ground)
+    movers = [MovingCaster(o) for o in objects if o.moving]
+    bias = rng.normal(0.0, sensor.noise.per_laser_bias_sigma_m, rays.lasers)
+    step_offsets_s = rays.t_offset_ns[:: rays.lasers] * 1e-9
+    cast_limit = max_r + 5 * sensor.noise.range_sigma_m + 1.0
+    for i in range(group.frames):
+        t0 = i * period_s
+        hits = Hits.empty(len(dirs_world))
+        static.cast(hits, origins, dirs_world, cast_limit)
+        for m in movers:
+            m.cast(hits, origin, dirs_world, t0 + step_offsets_s, rays.lasers, cast_limit)
+        hit = np.flatnonzero(np.isfinite(hits.t))
+        keep, r, intensity = returns(hits.t[hit], hits.reflectivity[hit], hits.cos_incidence[hit],
+                                     rays.ring[hit], bias, sensor.noise, min_r, max_r, rng)
+        sel = hit[keep]
+        points = Points(xyz=(rays.directions[sel] * r[:, None]).astype(np.float32),
+                        intensity=intensity, ring=rays.ring[sel], t_offset_ns=rays.t_offset_ns[sel],
+                        instance=hits.track_id[sel], class_id=hits.class_id[sel])
+        yield Frame(timestamp_ns=EPOCH_NS + i * period_ns, sensor_pose=pose, points=points,
+                    objects=label_objects(objects, points, t0, period_ns, pose))
