@@ -108,7 +108,7 @@ class MotionConfig:
     range_m: tuple[float, float] = (10.0, 25.0)
     altitude_m: tuple[float, float] | None = None
     drones: tuple[int, int] = (2, 3)
-    canopy_offset: tuple[float, float] = (0.6, 0.85)
+    canopy_offset: tuple[float, float] = (0.3, 0.7)
     turn_rate_dps: tuple[float, float] = (20.0, 60.0)
     jitter_mps2: float = 0.3
 

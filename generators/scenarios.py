@@ -69,7 +69,7 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
         r = float(rng.uniform(*m.range_m))
         az = np.deg2rad(group.sensor.mount.yaw_deg) + rng.normal(0, 0.1)  # in front of the mount
         u = np.array([np.cos(az), np.sin(az)])
-        closest = u * (r - float(rng.uniform(*m.canopy_offset)) * radius)
+        closest = u * (r + float(rng.uniform(*m.canopy_offset)) * radius)
         v = speed()
         heading = az + np.pi / 2 * rng.choice([-1, 1])
         direction = np.array([np.cos(heading), np.sin(heading)])
