@@ -1,0 +1,113 @@
+"""Scene layout, trajectories and presets."""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+import pytest
+
+from skyscan.config import from_dict
+from skyscan.errors import ConfigError, LayoutError
+from skyscan.generators.config import GroupConfig, SceneConfig
+from skyscan.generators.layout import object_meshes, place
+from skyscan.generators.presets import preset_names, resolve
+from skyscan.generators.scenarios import build_objects
+from skyscan.generators.scene import boxes_overlap
+from skyscan.generators.trajectories import Segment, Trajectory
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_layout_respects_field_heights_and_margins(seed):
+    cfg = SceneConfig(trees=(2, 4), primitives=(2, 4), drones=(2, 4))
+    rng = np.random.default_rng(seed)
+    objs = place(rng, cfg, object_meshes(rng, cfg))
+    bounds = [o.world_bounds(0.0) for o in objs]
+    for a, b in itertools.combinations(bounds, 2):
+        assert not boxes_overlap(a, b, cfg.margin_m)
+    for o, b in zip(objs, bounds):
+        assert np.all(np.abs(b[:, :2]) <= cfg.field_size_m / 2 + 1e-9)
+        pos = o.trajectory.position([0.0])[0]
+        assert np.hypot(*pos[:2]) >= cfg.sensor_clearance_m
+        if o.class_id == 1:
+            assert cfg.drone_altitude_m[0] <= pos[2] <= cfg.drone_altitude_m[1]
+        else:
+            assert pos[2] == 0.0 and b[0, 2] == pytest.approx(0.0, abs=1e-9)
+    assert [o.track_id for o in objs] == list(range(1, len(objs) + 1))
+
+
+def test_impossible_layout_fails_quickly_with_a_clear_error():
+    cfg = SceneConfig(field_size_m=12.0, trees=(30, 30), primitives=(0, 0), drones=(0, 0), max_tries=50)
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    with pytest.raises(LayoutError, match=r"cannot place object \d+ of 30 \(tree.*12 m field after 50 tries"):
+        place(rng, cfg, object_meshes(rng, cfg))
+    assert time.perf_counter() - t0 < 30  # bounded, not a hang (generous: shared machines)
+
+
+def test_background_avoids_the_swept_path_of_moving_drones():
+    g = from_dict(GroupConfig, {"name": "x", "scenario": "linear", "frames": 20,
+                                "scene": {"trees": [3, 3], "primitives": [3, 3], "drones": [2, 2]}})
+    times = np.arange(21) * 0.1
+    objs = build_objects(np.random.default_rng(5), g, 2.0, times)
+    movers = [o for o in objs if o.moving]
+    assert len(movers) == 2
+    for m in movers:
+        for o in objs:
+            if not o.moving:
+                assert not boxes_overlap(m.world_bounds(times), o.world_bounds(0.0), g.scene.margin_m)
+
+
+def test_turning_trajectory_matches_the_circle_by_hand():
+    # 10 m/s turning at pi/4 rad/s for 2 s: a quarter circle of radius 10 / (pi/4)
+    tr = Trajectory((0, 0, 5), 0.0, 10.0, 0.0, (Segment(2.0, turn_rate_rps=np.pi / 4),))
+    r = 10 / (np.pi / 4)
+    np.testing.assert_allclose(tr.position([2.0])[0], (r, r, 5.0), atol=1e-9)
+    np.testing.assert_allclose(tr.velocity([2.0])[0], (0.0, 10.0, 0.0), atol=1e-9)
+    np.testing.assert_allclose(tr.position([3.0])[0], (r, r + 10, 5.0), atol=1e-9)  # straight after
+    np.testing.assert_allclose(tr.position([-1.0])[0], (-10, 0, 5.0), atol=1e-9)  # before the start
+
+
+def test_trajectory_velocity_is_the_derivative_of_position():
+    tr = Trajectory((1, 2, 3), 0.3, 6.0, 0.5, (Segment(1.0, 2.0, 0.8, -0.5), Segment(1.5, -1.0, -0.4, 0.3)))
+    t = np.linspace(0.01, 3.0, 50)
+    h = 1e-6
+    fd = (tr.position(t + h) - tr.position(t - h)) / (2 * h)
+    np.testing.assert_allclose(fd, tr.velocity(t), atol=1e-5)
+    assert not tr.is_static
+
+
+def test_every_preset_resolves():
+    names = preset_names()
+    assert {"tiny", "quick", "paper", "canopy-pass", "maneuver", "crossing", "range-sweep"} <= set(names)
+    paper, preset = resolve("paper")
+    assert preset == "paper" and sum(g.count for g in paper.groups) == 1000
+    assert paper.train_fraction == 0.8 and paper.groups[0].sensor.model == "hdl64e"
+    assert paper.groups[0].scene.field_size_m == 50.0 and paper.groups[0].scene.drone_altitude_m[1] == 12.5
+    for name in names:
+        cfg, _ = resolve(name)
+        assert cfg.groups
+
+
+def test_user_yaml_overrides_a_preset(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text("preset: paper\nseed: 5\nsensor:\n  noise: {range_sigma_m: 0.05}\n")
+    cfg, preset = resolve(path)
+    assert preset == "paper" and cfg.seed == 5
+    assert cfg.groups[0].sensor.noise.range_sigma_m == 0.05
+    assert cfg.groups[0].sensor.mount.height_m == 3.0  # the rest of the preset stands
+
+
+@pytest.mark.parametrize("text, message", [
+    ("preset: tiny\nscene: {treez: [1, 2]}\n", "unknown key 'scene.treez'"),
+    ("preset: tiny\nsensor: {model: hdl32}\n", "sensor.model must be one of"),
+    ("preset: nope\n", "unknown preset 'nope'"),
+    ("name: x\n", "no groups of sequences"),
+])
+def test_bad_generator_config_names_key_and_file(tmp_path, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as e:
+        resolve(path)
+    assert message in str(e.value) and ("bad.yaml" in str(e.value) or "preset" in message)
