@@ -71,7 +71,11 @@ class SceneConfig:
     Objects are placed uniformly over a square field of ``field_size_m`` centred on the sensor,
     outside ``sensor_clearance_m`` of it, with no two objects' world bounds closer than ``margin_m``;
     a layout that cannot be placed in ``max_tries`` draws per object fails with an error.
-    Drone altitudes are above the ground.
+    Drone altitudes are above the ground. Trees are drawn from a pool of ``tree_pool_size`` trees
+    (each from the tree ranges, seeded by ``tree_pool_seed``) and placed with a random yaw, so that
+    each tree's mesh and ray-casting structure is built once per worker; 0 makes every tree unique.
+    Drones likewise come from a pool of ``drone_pool_size`` unit-span airframes (quad and hexa), each
+    scaled to a span drawn from ``drone_span_m``.
     """
 
     field_size_m: float = 50.0
@@ -84,9 +88,13 @@ class SceneConfig:
     tree_height_m: tuple[float, float] = (4.0, 12.0)
     canopy_radius_m: tuple[float, float] = (1.2, 3.0)
     leaf_density_per_m3: tuple[float, float] = (60.0, 160.0)
+    tree_pool_size: int = 64
+    tree_pool_seed: int = 0
     drone_altitude_m: tuple[float, float] = (0.5, 12.5)
     drone_span_m: tuple[float, float] = (0.3, 1.2)
     hexacopter_fraction: float = 0.3
+    drone_pool_size: int = 64
+    drone_pool_seed: int = 0
     margin_m: float = 0.5
     ground: bool = False
     max_tries: int = 200

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from skyscan.errors import LayoutError
@@ -9,39 +11,67 @@ from skyscan.errors import LayoutError
 from . import meshes
 from .config import SceneConfig
 from .meshes import ObjectMesh
-from .scene import SceneObject, boxes_overlap
+from .scene import Body, SceneObject, boxes_overlap
 from .trajectories import static
 
 
-def random_drone_mesh(rng: np.random.Generator, cfg: SceneConfig) -> ObjectMesh:
-    rotors = 6 if rng.random() < cfg.hexacopter_fraction else 4
-    return meshes.drone(rng, float(rng.uniform(*cfg.drone_span_m)), rotors)
+def random_tree_mesh(rng: np.random.Generator, cfg: SceneConfig) -> ObjectMesh:
+    """A tree from the scene's pool (or a unique one if the pool is off)."""
+    if cfg.tree_pool_size <= 0:
+        return meshes.tree(rng, float(rng.uniform(*cfg.tree_height_m)),
+                           float(rng.uniform(*cfg.canopy_radius_m)),
+                           float(rng.uniform(*cfg.leaf_density_per_m3)))
+    k = int(rng.integers(cfg.tree_pool_size))
+    return _pool_tree(cfg.tree_height_m, cfg.canopy_radius_m, cfg.leaf_density_per_m3,
+                      cfg.tree_pool_seed, k)
+
+
+@lru_cache(maxsize=512)
+def _pool_tree(height_m, canopy_radius_m, density, seed: int, k: int) -> ObjectMesh:
+    rng = np.random.default_rng(np.random.SeedSequence([seed, k]))
+    return meshes.tree(rng, float(rng.uniform(*height_m)), float(rng.uniform(*canopy_radius_m)),
+                       float(rng.uniform(*density)))
+
+
+def random_drone(rng: np.random.Generator, cfg: SceneConfig) -> Body:
+    """A drone of a span from ``drone_span_m``: a pool mesh scaled to it (or a unique mesh)."""
+    span = float(rng.uniform(*cfg.drone_span_m))
+    if cfg.drone_pool_size <= 0:
+        rotors = 6 if rng.random() < cfg.hexacopter_fraction else 4
+        return Body(meshes.drone(rng, span, rotors))
+    k = int(rng.integers(cfg.drone_pool_size))
+    return Body(_pool_drone(cfg.hexacopter_fraction, cfg.drone_pool_seed, k), span)
+
+
+@lru_cache(maxsize=512)
+def _pool_drone(hexacopter_fraction: float, seed: int, k: int) -> ObjectMesh:
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 1, k]))
+    rotors = 6 if rng.random() < hexacopter_fraction else 4
+    return meshes.drone(rng, 1.0, rotors)
 
 
 def _count(rng: np.random.Generator, lo_hi: tuple[int, int]) -> int:
     return int(rng.integers(lo_hi[0], lo_hi[1] + 1))
 
 
-def object_meshes(rng: np.random.Generator, cfg: SceneConfig, drones: bool = True) -> list[ObjectMesh]:
-    """The meshes of one random scene, largest first (trees, primitives, then drones)."""
+def object_meshes(rng: np.random.Generator, cfg: SceneConfig, drones: bool = True) -> list[Body]:
+    """The bodies of one random scene, largest first (trees, primitives, then drones)."""
     out = []
     for _ in range(_count(rng, cfg.trees)):
-        out.append(meshes.tree(rng, float(rng.uniform(*cfg.tree_height_m)),
-                               float(rng.uniform(*cfg.canopy_radius_m)),
-                               float(rng.uniform(*cfg.leaf_density_per_m3))))
+        out.append(Body(random_tree_mesh(rng, cfg)))
     for _ in range(_count(rng, cfg.primitives)):
         kind = cfg.primitive_kinds[int(rng.integers(len(cfg.primitive_kinds)))]
-        out.append(meshes.primitive(rng, kind, float(rng.uniform(*cfg.primitive_size_m))))
+        out.append(Body(meshes.primitive(rng, kind, float(rng.uniform(*cfg.primitive_size_m)))))
     if drones:
         for _ in range(_count(rng, cfg.drones)):
-            out.append(random_drone_mesh(rng, cfg))
+            out.append(random_drone(rng, cfg))
     return out
 
 
-def place(rng: np.random.Generator, cfg: SceneConfig, mesh_list: list[ObjectMesh],
+def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
           fixed: list[SceneObject] = (), first_track_id: int = 1,
           sweep_times: np.ndarray | None = None) -> list[SceneObject]:
-    """Place ``mesh_list`` uniformly over the field, none within ``margin_m`` of another.
+    """Place ``bodies`` uniformly over the field, none within ``margin_m`` of another.
 
     Ground objects stand on z = 0; drones hover at an altitude from ``drone_altitude_m``. Objects
     in ``fixed`` (for example a scenario's moving drones) are obstacles too, over their swept
@@ -52,8 +82,8 @@ def place(rng: np.random.Generator, cfg: SceneConfig, mesh_list: list[ObjectMesh
     times = np.array([0.0]) if sweep_times is None else np.asarray(sweep_times)
     taken = [o.world_bounds(times) for o in fixed]
     placed: list[SceneObject] = []
-    for i, mesh in enumerate(mesh_list):
-        lo, hi = mesh.bounds
+    for i, (mesh, scale) in enumerate(bodies):
+        lo, hi = scale * mesh.bounds
         reach = float(np.hypot(np.abs([lo[0], hi[0]]).max(), np.abs([lo[1], hi[1]]).max()))
         is_drone = mesh.kind in ("quadcopter", "hexacopter")
         for _ in range(cfg.max_tries):
@@ -63,7 +93,8 @@ def place(rng: np.random.Generator, cfg: SceneConfig, mesh_list: list[ObjectMesh
             if np.hypot(*xy) < cfg.sensor_clearance_m + reach:
                 continue
             z = float(rng.uniform(*cfg.drone_altitude_m)) if is_drone else 0.0
-            obj = SceneObject(first_track_id + i, mesh, static((xy[0], xy[1], z), rng.uniform(0, 2 * np.pi)))
+            obj = SceneObject(first_track_id + i, mesh, static((xy[0], xy[1], z), rng.uniform(0, 2 * np.pi)),
+                              scale)
             bounds = obj.world_bounds(0.0)
             if not any(boxes_overlap(bounds, b, cfg.margin_m) for b in taken):
                 placed.append(obj)
@@ -71,7 +102,7 @@ def place(rng: np.random.Generator, cfg: SceneConfig, mesh_list: list[ObjectMesh
                 break
         else:
             raise LayoutError(
-                f"cannot place object {i + 1} of {len(mesh_list)} ({mesh.kind}, {2 * reach:.1f} m wide) "
+                f"cannot place object {i + 1} of {len(bodies)} ({mesh.kind}, {2 * reach:.1f} m wide) "
                 f"in a {cfg.field_size_m:g} m field after {cfg.max_tries} tries: {len(taken)} objects "
                 f"already fill it; lower the object counts or enlarge scene.field_size_m")
         if xy is None:

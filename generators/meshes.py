@@ -8,7 +8,7 @@ Each face carries a surface reflectivity, drawn from its material's range.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -46,10 +46,16 @@ class ObjectMesh:
     class_id: int
     kind: str
 
-    @property
-    def bounds(self) -> np.ndarray:
-        """(2, 3) local axis-aligned bounds."""
-        return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+    def __post_init__(self) -> None:
+        # bounds and radius are asked for often (layout, casting, labels): compute them once
+        object.__setattr__(self, "bounds", np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)]))
+        object.__setattr__(self, "radius", float(np.sqrt((self.vertices**2).sum(axis=1).max())))
+        self.bounds.setflags(write=False)
+
+    #: (2, 3) local axis-aligned bounds (set in ``__post_init__``).
+    bounds: np.ndarray = field(init=False, repr=False)
+    #: Radius of the bounding sphere about the local origin, m.
+    radius: float = field(init=False, repr=False)
 
     def to_trimesh(self) -> trimesh.Trimesh:
         return trimesh.Trimesh(self.vertices, self.faces, process=False)

@@ -1,15 +1,18 @@
 """Ray casting with Embree (embreex), every ray at its own firing time.
 
-Static objects are merged into one Embree scene in world coordinates. Each moving object has its
-own scene in its local frame; a ray fired at time t is transformed into that frame by the object's
-inverse pose at t, so that a drone is hit where it is at that instant, not where it was when the
-sweep began. Casting is two-pass: a cheap first pass returns only the triangle hit, a second pass
-computes distances for the rays that hit something (a LiDAR sweep of a scene without ground mostly
-hits nothing).
+Each object is its own Embree scene in its local frame, built once per mesh and reused wherever the
+mesh appears (trees come from a pool, so a dataset builds each tree's BVH once per process). A ray
+is cast into an object's frame by the inverse of the object's pose at the ray's firing time, so a
+moving drone is hit where it is at that instant, not where it was when the sweep began. Only the
+rays that can reach an object are cast at it: for a static object, the exact cone of rays that meets
+its bounding sphere, found from the sweep's regular azimuth/laser grid without touching other rays;
+for a moving one, a per-step bounding-sphere test. The ground, when present, is the plane z = 0,
+intersected analytically.
 """
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,9 +21,12 @@ from embreex.mesh_construction import TriangleMesh
 
 from skyscan.taxonomy import class_by_name
 
-from .scene import SceneObject, yaw_matrices
+from .meshes import ObjectMesh
+from .scene import SceneObject
+from .sensors import SweepRays
 
 GROUND_REFLECTIVITY = 0.2
+GROUND_CLASS = class_by_name("ground").id
 
 
 @dataclass(eq=False)
@@ -48,31 +54,32 @@ class Hits:
                    np.zeros(n, np.uint32), np.zeros(n, np.uint8))
 
     def update(self, idx: np.ndarray, t: np.ndarray, cos: np.ndarray, refl: np.ndarray,
-               track: np.ndarray, cls: np.ndarray) -> None:
+               track: int, cls: int) -> None:
         """Keep, for rays ``idx``, the new hit where it is nearer."""
         closer = t < self.t[idx]
         i = idx[closer]
         self.t[i], self.cos_incidence[i], self.reflectivity[i] = t[closer], cos[closer], refl[closer]
-        self.track_id[i], self.class_id[i] = track[closer], cls[closer]
+        self.track_id[i], self.class_id[i] = track, cls
 
 
-class _Mesh:
-    """One Embree scene over one triangle soup, with per-face attributes."""
+class EmbreeMesh:
+    """One Embree scene over one object's triangles (local frame), with unit face normals."""
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray):
+    def __init__(self, mesh: ObjectMesh):
         self.scene = rtcore_scene.EmbreeScene()
-        self.n_faces = len(faces)
-        if self.n_faces:
-            TriangleMesh(self.scene, np.ascontiguousarray(vertices, np.float32),
-                         np.ascontiguousarray(faces, np.int32))
-        tri = vertices[faces]
+        TriangleMesh(self.scene, np.ascontiguousarray(mesh.vertices, np.float32),
+                     np.ascontiguousarray(mesh.faces, np.int32))
+        tri = mesh.vertices[mesh.faces]
         n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         self.normals = (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
+        self.reflectivity = mesh.reflectivity
 
     def cast(self, origins: np.ndarray, directions: np.ndarray, max_t: float):
-        """(ray index, distance, face) of the rays that hit, nearer than ``max_t``."""
-        if not self.n_faces or not len(directions):
-            return np.zeros(0, np.int64), np.zeros(0, np.float32), np.zeros(0, np.int32)
+        """(ray index, distance, face) of the rays that hit, nearer than ``max_t``.
+
+        Two passes: the first returns only the triangle hit (cheap), the second the distance for
+        the rays that hit.
+        """
         dists = np.full(len(directions), max_t, np.float32)
         face = self.scene.run(origins, directions, dists=dists)
         idx = np.flatnonzero(face >= 0)
@@ -83,68 +90,149 @@ class _Mesh:
         return idx, np.asarray(t, np.float32), face[idx]
 
 
-class StaticCaster:
-    """Every non-moving object (and the ground, if any) in one world-frame Embree scene."""
-
-    def __init__(self, objects: list[SceneObject], ground_half_m: float | None = None):
-        vs, fs, track, cls, refl, n = [], [], [], [], [], 0
-        for o in objects:
-            vs.append(o.world_vertices(0.0))
-            fs.append(o.mesh.faces + n)
-            n += len(o.mesh.vertices)
-            k = len(o.mesh.faces)
-            track.append(np.full(k, o.track_id, np.uint32))
-            cls.append(np.full(k, o.class_id, np.uint8))
-            refl.append(o.mesh.reflectivity)
-        if ground_half_m is not None:
-            g = ground_half_m
-            vs.append(np.array([[-g, -g, 0], [g, -g, 0], [g, g, 0], [-g, g, 0]], float))
-            fs.append(np.array([[0, 1, 2], [0, 2, 3]]) + n)
-            track.append(np.zeros(2, np.uint32))
-            cls.append(np.full(2, class_by_name("ground").id, np.uint8))
-            refl.append(np.full(2, GROUND_REFLECTIVITY, np.float32))
-        cat = lambda xs, dt, shape: np.concatenate(xs).astype(dt) if xs else np.zeros(shape, dt)  # noqa: E731
-        self.mesh = _Mesh(cat(vs, np.float64, (0, 3)), cat(fs, np.int32, (0, 3)))
-        self.track, self.cls = cat(track, np.uint32, 0), cat(cls, np.uint8, 0)
-        self.refl = cat(refl, np.float32, 0)
-
-    def cast(self, hits: Hits, origins: np.ndarray, directions: np.ndarray, max_t: float) -> None:
-        idx, t, face = self.mesh.cast(origins, directions, max_t)
-        cos = np.abs(np.einsum("ij,ij->i", self.mesh.normals[face], directions[idx]))
-        hits.update(idx, t, cos, self.refl[face], self.track[face], self.cls[face])
+_EMBREE: "weakref.WeakKeyDictionary[ObjectMesh, EmbreeMesh]" = weakref.WeakKeyDictionary()
 
 
-class MovingCaster:
-    """One moving object, cast in its own frame at each ray's firing time."""
-
-    def __init__(self, obj: SceneObject):
-        self.obj = obj
-        self.mesh = _Mesh(obj.mesh.vertices, obj.mesh.faces)
-        self.radius = obj.radius
-
-    def cast(self, hits: Hits, origin: np.ndarray, directions: np.ndarray, step_times_s: np.ndarray,
-             lasers: int, max_t: float) -> None:
-        """``directions`` are world-frame, step-major (S*L, 3); ``step_times_s`` (S,) absolute."""
-        R, pos = self.obj.pose(step_times_s)
-        w = pos - origin  # (S, 3) sensor -> object centre at each step
-        d = directions.reshape(len(step_times_s), lasers, 3)
-        along = np.einsum("slj,sj->sl", d, w)
-        perp2 = np.einsum("sj,sj->s", w, w)[:, None] - along**2
-        cand = (along > -self.radius) & (perp2 < self.radius**2)
-        s_idx, l_idx = np.nonzero(cand)
-        if not len(s_idx):
-            return
-        Rt = np.transpose(R[s_idx], (0, 2, 1))  # local <- world, per candidate ray
-        o_local = np.einsum("nij,nj->ni", Rt, origin - pos[s_idx]).astype(np.float32)
-        d_local = np.einsum("nij,nj->ni", Rt, d[s_idx, l_idx]).astype(np.float32)
-        sub, t, face = self.mesh.cast(o_local, d_local, max_t)
-        if not len(sub):
-            return
-        idx = s_idx[sub] * lasers + l_idx[sub]
-        cos = np.abs(np.einsum("ij,ij->i", self.mesh.normals[face], d_local[sub]))
-        k = len(sub)
-        hits.update(idx, t, cos, self.obj.mesh.reflectivity[face],
-                    np.full(k, self.obj.track_id, np.uint32), np.full(k, self.obj.class_id, np.uint8))
+def embree_mesh(mesh: ObjectMesh) -> EmbreeMesh:
+    """The Embree scene of ``mesh``, built on first use and kept while the mesh lives."""
+    em = _EMBREE.get(mesh)
+    if em is None:
+        em = _EMBREE[mesh] = EmbreeMesh(mesh)
+    return em
 
 
-__all__ = ["Hits", "MovingCaster", "StaticCaster", "yaw_matrices"]
+@dataclass(frozen=True, eq=False)
+class SweepGeometry:
+    """The rays of one sweep placed in the world by the sensor mount.
+
+    Attributes
+    ----------
+    rays : SweepRays
+        Sensor-frame rays and their grid.
+    rotation : (3, 3)
+        World <- sensor rotation of the mount.
+    origin : (3,) m
+        Sensor position in the world.
+    directions : float32 (N, 3)
+        World-frame ray directions.
+    """
+
+    rays: SweepRays
+    rotation: np.ndarray
+    origin: np.ndarray
+    directions: np.ndarray
+
+    @classmethod
+    def cached(cls, rays: SweepRays, pose: np.ndarray) -> "SweepGeometry":
+        """:meth:`from_pose`, remembered for the last few (rays, pose) pairs of this process."""
+        key = (id(rays), np.asarray(pose, float).tobytes())
+        sweep = _SWEEPS.get(key)
+        if sweep is None or sweep.rays is not rays:
+            if len(_SWEEPS) >= 8:
+                _SWEEPS.pop(next(iter(_SWEEPS)))
+            sweep = _SWEEPS[key] = cls.from_pose(rays, pose)
+        return sweep
+
+    @classmethod
+    def from_pose(cls, rays: SweepRays, pose: np.ndarray) -> "SweepGeometry":
+        R = pose[:3, :3]
+        dirs = np.ascontiguousarray((rays.directions.astype(np.float64) @ R.T).astype(np.float32))
+        return cls(rays, R, pose[:3, 3].astype(np.float64), dirs)
+
+    def cone(self, centre: np.ndarray, radius: float) -> np.ndarray:
+        """Indices of the rays whose direction lies within the cone that meets the sphere
+        (``centre`` in the world, ``radius``), sorted; found per laser from the azimuth grid."""
+        rays = self.rays
+        c = self.rotation.T @ (np.asarray(centre, float) - self.origin)
+        dist = float(np.linalg.norm(c))
+        if dist <= radius * 1.001:
+            return np.arange(rays.steps * rays.lasers)
+        beta = np.arcsin(radius / dist)
+        theta = np.arcsin(c[2] / dist)
+        phi = np.arctan2(c[1], c[0])
+        el = rays.elevation_rad
+        lasers = np.flatnonzero(np.abs(el - theta) <= beta)
+        if not len(lasers):
+            return np.zeros(0, np.int64)
+        e = el[lasers]
+        # angle between a ray (e, a) and the axis (theta, phi) is <= beta iff
+        # cos(a - phi) >= (cos beta - sin e sin theta) / (cos e cos theta)
+        denom = np.maximum(np.cos(e) * np.cos(theta), 1e-12)
+        cos_dphi = (np.cos(beta) - np.sin(e) * np.sin(theta)) / denom
+        dphi = np.arccos(np.clip(cos_dphi, -1.0, 1.0))
+        step = rays.azimuth_step_rad
+        # the head azimuth a_k = start - k * step; laser l points at a_k + offset_l
+        centre_k = np.mod(rays.azimuth_start_rad + rays.azimuth_offset_rad[lasers] - phi, 2 * np.pi) / step
+        half = dphi / step + 1.0
+        turn = 2 * np.pi / step
+        S, L = rays.steps, rays.lasers
+        full = half >= turn / 2
+        # per laser, up to three step ranges (the cone, and its images one turn either side)
+        kc = centre_k[~full, None] + np.array([-turn, 0.0, turn])[None, :]
+        hw = half[~full, None]
+        start = np.clip(np.ceil(kc - hw), 0, S).astype(np.int64).ravel()
+        stop = np.clip(np.floor(kc + hw) + 1, 0, S).astype(np.int64).ravel()
+        laser = np.repeat(lasers[~full], 3)
+        n = np.maximum(stop - start, 0)
+        ks = np.repeat(start - np.cumsum(n) + n, n) + np.arange(n.sum())
+        idx = ks * L + np.repeat(laser, n)
+        if full.any():
+            idx = np.concatenate([idx, (np.arange(S)[:, None] * L + lasers[full][None, :]).ravel()])
+        return np.sort(idx)
+
+
+_SWEEPS: dict = {}
+
+
+def cast_static(hits: Hits, obj: SceneObject, sweep: SweepGeometry, max_t: float) -> None:
+    """Cast the rays that can reach a non-moving object into its local frame."""
+    R, c = obj.pose([0.0])
+    R, c = R[0], c[0]
+    idx = sweep.cone(c, obj.radius)
+    if not len(idx):
+        return
+    # into the local frame: x_local = R^T (x - c) / scale; the ray parameter t is unchanged
+    inv = 1.0 / obj.scale
+    d_local = sweep.directions[idx] @ (inv * R).astype(np.float32)  # rows: R^T d / scale
+    o_local = np.empty_like(d_local)
+    o_local[:] = (inv * R.T @ (sweep.origin - c)).astype(np.float32)
+    em = embree_mesh(obj.mesh)
+    sub, t, face = em.cast(o_local, d_local, max_t)
+    if len(sub):
+        cos = obj.scale * np.abs(np.einsum("ij,ij->i", em.normals[face], d_local[sub]))
+        hits.update(idx[sub], t, cos, em.reflectivity[face], obj.track_id, obj.class_id)
+
+
+def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s: np.ndarray,
+                max_t: float) -> None:
+    """Cast a moving object at each ray's firing time (``step_times_s``: (S,) absolute, s)."""
+    L = sweep.rays.lasers
+    R, pos = obj.pose(step_times_s)
+    w = pos - sweep.origin  # (S, 3) sensor -> object centre at each step
+    d = sweep.directions.reshape(len(step_times_s), L, 3)
+    along = np.einsum("slj,sj->sl", d, w)
+    perp2 = np.einsum("sj,sj->s", w, w)[:, None] - along**2
+    r = obj.radius
+    s_idx, l_idx = np.nonzero((along > -r) & (perp2 < r * r))
+    if not len(s_idx):
+        return
+    Rt = np.transpose(R[s_idx], (0, 2, 1)) / obj.scale  # local <- world, per candidate ray
+    o_local = np.einsum("nij,nj->ni", Rt, sweep.origin - pos[s_idx]).astype(np.float32)
+    d_local = np.einsum("nij,nj->ni", Rt, d[s_idx, l_idx]).astype(np.float32)
+    em = embree_mesh(obj.mesh)
+    sub, t, face = em.cast(o_local, d_local, max_t)
+    if len(sub):
+        cos = obj.scale * np.abs(np.einsum("ij,ij->i", em.normals[face], d_local[sub]))
+        hits.update(s_idx[sub] * L + l_idx[sub], t, cos, em.reflectivity[face], obj.track_id,
+                    obj.class_id)
+
+
+def cast_ground(hits: Hits, sweep: SweepGeometry, max_t: float) -> None:
+    """The ground plane z = 0, analytically."""
+    dz = sweep.directions[:, 2].astype(np.float64)
+    idx = np.flatnonzero(dz < -1e-9)
+    t = (-sweep.origin[2] / dz[idx]).astype(np.float32)
+    ok = (t > 0) & (t < max_t)
+    idx, t = idx[ok], t[ok]
+    hits.update(idx, t, -dz[idx].astype(np.float32), np.full(len(idx), GROUND_REFLECTIVITY, np.float32),
+                0, GROUND_CLASS)

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import GroupConfig, MotionConfig, SceneConfig
-from .layout import object_meshes, place, random_drone_mesh
-from . import meshes
+from .layout import object_meshes, place, random_drone, random_tree_mesh
 from .scene import SceneObject
 from .trajectories import Segment, Trajectory, linear, static
 
@@ -60,12 +59,12 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
         for i in range(n):
             start, heading = _tangential_start(rng, m, float(rng.uniform(*alt_range)))
             segs = _jitter(rng, m, duration_s) if s == "linear" else _maneuvers(rng, m, duration_s)
-            objs.append(SceneObject(i + 1, random_drone_mesh(rng, scene),
-                                    Trajectory(start, heading, speed(), 0.0, segs)))
+            d = random_drone(rng, scene)
+            objs.append(SceneObject(i + 1, d.mesh, Trajectory(start, heading, speed(), 0.0, segs), d.scale))
     elif s == "canopy_pass":
-        height = float(rng.uniform(*scene.tree_height_m))
-        radius = float(rng.uniform(*scene.canopy_radius_m))
-        tree = meshes.tree(rng, height, radius, float(rng.uniform(*scene.leaf_density_per_m3)))
+        tree = random_tree_mesh(rng, scene)
+        lo, hi = tree.bounds
+        height, radius = float(hi[2]), float(max(hi[0] - lo[0], hi[1] - lo[1]) / 2)
         r = float(rng.uniform(*m.range_m))
         az = np.deg2rad(group.sensor.mount.yaw_deg) + rng.normal(0, 0.1)  # in front of the mount
         u = np.array([np.cos(az), np.sin(az)])
@@ -75,7 +74,8 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
         direction = np.array([np.cos(heading), np.sin(heading)])
         alt = height * (1 - 0.55 / 2) if m.altitude_m is None else float(rng.uniform(*m.altitude_m))
         start = closest - direction * v * duration_s / 2
-        objs.append(SceneObject(1, random_drone_mesh(rng, scene), linear((*start, alt), heading, v)))
+        d = random_drone(rng, scene)
+        objs.append(SceneObject(1, d.mesh, linear((*start, alt), heading, v), d.scale))
         objs.append(SceneObject(2, tree, static((u[0] * r, u[1] * r, 0.0), rng.uniform(0, 2 * np.pi))))
     elif s == "crossing":
         n = int(rng.integers(m.drones[0], m.drones[1] + 1))
@@ -89,14 +89,15 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
             v = speed()
             direction = np.array([np.cos(heading), np.sin(heading)])
             start = cross - direction * v * duration_s / 2
-            objs.append(SceneObject(i + 1, random_drone_mesh(rng, scene),
-                                    linear((*start, base_alt + 1.2 * i), heading, v)))
+            d = random_drone(rng, scene)
+            objs.append(SceneObject(i + 1, d.mesh, linear((*start, base_alt + 1.2 * i), heading, v), d.scale))
     elif s == "range_sweep":
         r0 = float(m.range_m[0])
         az = float(rng.uniform(0, 2 * np.pi))
         alt = mount_h + float(rng.normal(0, 0.1)) if m.altitude_m is None else float(rng.uniform(*m.altitude_m))
         start = (r0 * np.cos(az), r0 * np.sin(az), alt)
-        objs.append(SceneObject(1, random_drone_mesh(rng, scene), linear(start, az, speed())))
+        d = random_drone(rng, scene)
+        objs.append(SceneObject(1, d.mesh, linear(start, az, speed()), d.scale))
     return objs
 
 

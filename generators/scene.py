@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .meshes import ObjectMesh
 from .trajectories import Trajectory
+
+
+class Body(NamedTuple):
+    """A mesh and the uniform scale it is placed at."""
+
+    mesh: ObjectMesh
+    scale: float = 1.0
 
 
 def yaw_matrices(yaw: np.ndarray) -> np.ndarray:
@@ -24,13 +31,18 @@ class SceneObject:
     """One labelled object of a scene.
 
     The pose at time t (s, from the sequence start) maps local mesh coordinates to the world:
-    ``x_world = Rz(yaw(t)) @ x_local + position(t)``.
+    ``x_world = Rz(yaw(t)) @ (scale * x_local) + position(t)``. A uniform ``scale`` lets one mesh
+    (and its ray-casting structure) serve objects of many sizes.
     """
 
     track_id: int
     mesh: ObjectMesh
     trajectory: Trajectory
+    scale: float = 1.0
     _cache: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        self._cache["moving"] = not self.trajectory.is_static
 
     @property
     def class_id(self) -> int:
@@ -38,20 +50,27 @@ class SceneObject:
 
     @property
     def moving(self) -> bool:
-        return not self.trajectory.is_static
+        return self._cache["moving"]
 
     def pose(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Rotations (N, 3, 3) and translations (N, 3) at times t."""
+        if not self.moving:
+            if "pose" not in self._cache:
+                pos, yaw, _ = self.trajectory.state([0.0])
+                self._cache["pose"] = (yaw_matrices(yaw)[0], pos[0])
+            R, c = self._cache["pose"]
+            n = np.size(t)
+            return np.broadcast_to(R, (n, 3, 3)), np.broadcast_to(c, (n, 3))
         pos, yaw, _ = self.trajectory.state(t)
         return yaw_matrices(yaw), pos
 
     def world_vertices(self, t: float = 0.0) -> np.ndarray:
         R, c = self.pose([t])
-        return self.mesh.vertices @ R[0].T + c[0]
+        return (self.scale * self.mesh.vertices) @ R[0].T + c[0]
 
     def world_bounds(self, t: float | np.ndarray = 0.0) -> np.ndarray:
         """(2, 3) world axis-aligned bounds over the instants ``t`` (the swept bounds if several)."""
-        corners = _corners(self.mesh.bounds)
+        corners = _corners(self.scale * self.mesh.bounds)
         R, c = self.pose(np.atleast_1d(t))
         pts = np.einsum("nij,kj->nki", R, corners) + c[:, None, :]
         pts = pts.reshape(-1, 3)
@@ -60,17 +79,18 @@ class SceneObject:
     @property
     def radius(self) -> float:
         """Radius of the bounding sphere about the local origin."""
-        if "radius" not in self._cache:
-            self._cache["radius"] = float(np.linalg.norm(self.mesh.vertices, axis=1).max())
-        return self._cache["radius"]
+        return self.scale * self.mesh.radius
 
-    def box(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """World oriented box at time t: centre (3,), size (3,), quaternion xyzw (4,), velocity (3,)."""
-        lo, hi = self.mesh.bounds
-        pos, yaw, vel = self.trajectory.state([t])
-        R = yaw_matrices(yaw)[0]
+    def box(self, t: float) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+        """World oriented box at time t: centre (3,), size (3,), yaw (rad), velocity (3,)."""
+        lo, hi = self.scale * self.mesh.bounds
+        if self.moving:
+            pos, yaw, vel = self.trajectory.state([t])
+        else:
+            pos, yaw, vel = self.trajectory.position([0.0]), [self.trajectory.heading_rad], np.zeros((1, 3))
+        R = yaw_matrices(np.asarray(yaw, float))[0]
         centre = R @ ((lo + hi) / 2) + pos[0]
-        return centre, hi - lo, Rotation.from_matrix(R).as_quat(), vel[0]
+        return centre, hi - lo, float(yaw[0]), vel[0]
 
 
 def _corners(bounds: np.ndarray) -> np.ndarray:

@@ -112,6 +112,10 @@ class SweepRays:
     t_offset_ns : uint32 (S*L,)
         Firing time after the sweep start.
     steps, lasers : int
+    azimuth_start_rad, azimuth_step_rad : float
+        The head's azimuth at step k is ``azimuth_start_rad - k * azimuth_step_rad``.
+    elevation_rad, azimuth_offset_rad : float64 (L,)
+        Per-laser elevation and azimuth offset.
     """
 
     directions: np.ndarray
@@ -119,6 +123,10 @@ class SweepRays:
     t_offset_ns: np.ndarray
     steps: int
     lasers: int
+    azimuth_start_rad: float
+    azimuth_step_rad: float
+    elevation_rad: np.ndarray
+    azimuth_offset_rad: np.ndarray
 
 
 @lru_cache(maxsize=16)
@@ -140,7 +148,11 @@ def sweep_rays(model: SensorModel, rotation_hz: float, azimuth_start_deg: float 
         t_offset_ns=np.repeat(t, lasers),
         steps=steps,
         lasers=lasers,
+        azimuth_start_rad=float(np.deg2rad(azimuth_start_deg)),
+        azimuth_step_rad=model.azimuth_step_rad(rotation_hz),
+        elevation_rad=np.deg2rad(np.asarray(model.elevations_deg, float)),
+        azimuth_offset_rad=np.deg2rad(np.asarray(model.azimuth_offsets_deg, float)),
     )
-    for a in (rays.directions, rays.ring, rays.t_offset_ns):
+    for a in (rays.directions, rays.ring, rays.t_offset_ns, rays.elevation_rad, rays.azimuth_offset_rad):
         a.setflags(write=False)
     return rays

@@ -2,8 +2,8 @@
 
 The steps of :func:`generate_frames`, per sweep:
 
-1. cast every ray of the sweep against the static objects (one Embree scene);
-2. cast each moving object at the rays' own firing times (in its local frame);
+1. cast the rays that can reach each static object (and the ground) in the object's frame;
+2. cast each moving object at the rays' own firing times, in its frame at that instant;
 3. turn the nearest hits into returns: range noise, dropout, range limits, intensity;
 4. label each object: its points, and its box at the median firing time of those points.
 """
@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from skyscan.frame import Frame, ObjectLabel, Points
 
 from .config import GroupConfig
-from .raycast import Hits, MovingCaster, StaticCaster
+from .raycast import Hits, SweepGeometry, cast_ground, cast_moving, cast_static
 from .returns import returns
 from .scenarios import build_objects
 from .scene import SceneObject
@@ -48,10 +48,20 @@ def frame_period_ns(group: GroupConfig) -> int:
     return int(round(1e9 / group.sensor.rotation_hz))
 
 
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions in (x, y, z, w) order."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
+
+
 def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep_ns: int,
                   pose: np.ndarray) -> tuple[ObjectLabel, ...]:
     """One label per object, in the sensor frame, at the median firing time of its points."""
     R_s, origin = pose[:3, :3], pose[:3, 3]
+    qx, qy, qz, qw = Rotation.from_matrix(R_s).as_quat()
+    q_inv = np.array([-qx, -qy, -qz, qw])
     labels = []
     order = np.argsort(points.instance, kind="stable")
     inst_sorted = points.instance[order]
@@ -59,8 +69,8 @@ def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep
         lo, hi = np.searchsorted(inst_sorted, [o.track_id, o.track_id + 1])
         n = int(hi - lo)
         t_ns = int(np.median(points.t_offset_ns[order[lo:hi]])) if n else sweep_ns // 2
-        centre, size, quat, vel = o.box(t0_s + t_ns * 1e-9)
-        q = Rotation.from_matrix(R_s.T @ Rotation.from_quat(quat).as_matrix()).as_quat()
+        centre, size, yaw, vel = o.box(t0_s + t_ns * 1e-9)
+        q = _quat_mul(q_inv, np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]))
         labels.append(ObjectLabel(
             track_id=o.track_id, class_id=o.class_id,
             center=tuple(float(v) for v in R_s.T @ (centre - origin)),
@@ -87,21 +97,21 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
         objects = build_objects(rng, group, group.frames * period_s, frame_t)
     min_r, max_r = range_limits(group, model)
     pose = mount_pose(group)
-    origin = pose[:3, 3]
-    dirs_world = np.ascontiguousarray(rays.directions @ pose[:3, :3].T.astype(np.float32))
-    origins = np.ascontiguousarray(np.broadcast_to(origin.astype(np.float32), dirs_world.shape))
-    ground = 1.5 * max_r if group.scene.ground else None
-    static = StaticCaster([o for o in objects if not o.moving], ground)
-    movers = [MovingCaster(o) for o in objects if o.moving]
+    sweep = SweepGeometry.cached(rays, pose)
+    still = [o for o in objects if not o.moving]
+    movers = [o for o in objects if o.moving]
     bias = rng.normal(0.0, sensor.noise.per_laser_bias_sigma_m, rays.lasers)
     step_offsets_s = rays.t_offset_ns[:: rays.lasers] * 1e-9
     cast_limit = max_r + 5 * sensor.noise.range_sigma_m + 1.0
     for i in range(group.frames):
         t0 = i * period_s
-        hits = Hits.empty(len(dirs_world))
-        static.cast(hits, origins, dirs_world, cast_limit)
-        for m in movers:
-            m.cast(hits, origin, dirs_world, t0 + step_offsets_s, rays.lasers, cast_limit)
+        hits = Hits.empty(len(sweep.directions))
+        if group.scene.ground:
+            cast_ground(hits, sweep, cast_limit)
+        for o in still:
+            cast_static(hits, o, sweep, cast_limit)
+        for o in movers:
+            cast_moving(hits, o, sweep, t0 + step_offsets_s, cast_limit)
         hit = np.flatnonzero(np.isfinite(hits.t))
         keep, r, intensity = returns(hits.t[hit], hits.reflectivity[hit], hits.cos_incidence[hit],
                                      rays.ring[hit], bias, sensor.noise, min_r, max_r, rng)

@@ -12,10 +12,11 @@ def temp_path(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}.tmp")
 
 
-def commit(tmp: Path, path: Path) -> None:
-    """fsync ``tmp`` and rename it onto ``path`` in one step."""
-    with open(tmp, "rb+") as f:
-        os.fsync(f.fileno())
+def commit(tmp: Path, path: Path, sync: bool = True) -> None:
+    """Rename ``tmp`` onto ``path`` in one step (after an fsync, unless ``sync`` is False)."""
+    if sync:
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
     os.replace(tmp, path)
 
 

@@ -116,7 +116,8 @@ class SequenceWriter:
         self._mcap.finish()
         self._file.close()
         digest = sha256_file(self._tmp)
-        commit(self._tmp, self.path)
+        # no fsync: a file lost to a power cut fails its journalled checksum and --resume redoes it
+        commit(self._tmp, self.path, sync=False)
         self.record = SequenceRecord(id=self.info.sequence_id, file=self.path.name,
                                      frames=self._frames, points=self._points, sha256=digest)
 

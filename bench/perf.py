@@ -1,0 +1,158 @@
+"""``skyscan perf``: speed benchmarks, each reported as a ratio to a reference run alongside.
+
+``generate``
+    Scans per second of the full generator (meshes, layout, casting, noise, labels, MCAP writing)
+    against a bare Embree cast of the same rays against the same scenes, both on one core.
+``io``
+    Frames and MB per second reading a dataset through skyscan against raw ``mcap`` iteration of
+    the same files, plus file size per frame.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from skyscan.errors import NotAvailableError
+
+
+def _best(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def perf_generate(scans: int = 50, repeat: int = 3, preset: str = "paper") -> dict:
+    """Full generator vs bare Embree on the first ``scans`` scenes of ``preset``."""
+    from embreex import rtcore_scene
+    from embreex.mesh_construction import TriangleMesh
+
+    from skyscan.config import dump_yaml
+    from skyscan.generators.dataset import GENERATOR_NAME, SequenceJob, write_job
+    from skyscan.generators.presets import resolve
+    from skyscan.generators.scenarios import build_objects
+    from skyscan.generators.sensors import sensor_model, sweep_rays
+    from skyscan.generators.sequence import mount_pose
+    from skyscan.frame import SequenceInfo
+
+    cfg, _ = resolve(preset)
+    group = cfg.groups[0]
+    seeds = np.random.SeedSequence(cfg.seed).spawn(scans)
+    config_yaml = dump_yaml(cfg)
+    rays = sweep_rays(sensor_model(group.sensor.model), group.sensor.rotation_hz)
+    with tempfile.TemporaryDirectory() as tmp:
+        jobs = [SequenceJob(f"s{i:05d}", group, seed, Path(tmp) / f"s{i:05d}.mcap",
+                            SequenceInfo(f"s{i:05d}", "1.0.0", "perf", GENERATOR_NAME, preset, i, "-",
+                                         group.sensor.model), config_yaml)
+                for i, seed in enumerate(seeds)]
+        write_job(jobs[0])  # warm caches (ray directions, mesh templates)
+        t_gen = _best(lambda: [write_job(j) for j in jobs], repeat)
+        mb = sum(j.path.stat().st_size for j in jobs) / 1e6
+
+    # the bare reference: the same scenes' triangles in one Embree scene, one full cast per sweep
+    pose = mount_pose(group)
+    dirs = np.ascontiguousarray(rays.directions @ pose[:3, :3].T.astype(np.float32))
+    origins = np.ascontiguousarray(np.broadcast_to(pose[:3, 3].astype(np.float32), dirs.shape))
+    scenes = []
+    for seed in seeds:
+        objs = build_objects(np.random.default_rng(seed), group, 0.1, np.array([0.0, 0.1]))
+        scene = rtcore_scene.EmbreeScene()
+        v = np.concatenate([o.world_vertices(0.0) for o in objs]).astype(np.float32)
+        offs = np.cumsum([0] + [len(o.mesh.vertices) for o in objs[:-1]])
+        f = np.concatenate([o.mesh.faces + k for o, k in zip(objs, offs)]).astype(np.int32)
+        TriangleMesh(scene, v, f)
+        scenes.append(scene)
+    dists = np.full(len(dirs), 121.0, np.float32)
+    scenes[0].run(origins, dirs, dists=dists.copy(), output=1)
+    t_bare = _best(lambda: [s.run(origins, dirs, dists=dists.copy(), output=1) for s in scenes], repeat)
+    n_rays = len(dirs)
+    return {
+        "preset": preset, "scans": scans, "rays_per_scan": n_rays,
+        "generator_scans_per_s": scans / t_gen, "bare_embree_scans_per_s": scans / t_bare,
+        "generator_mrays_per_s": scans * n_rays / t_gen / 1e6,
+        "bare_embree_mrays_per_s": scans * n_rays / t_bare / 1e6,
+        "ratio": t_bare / t_gen, "mcap_mb_written": mb,
+    }
+
+
+def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
+    """Reading through skyscan vs raw mcap iteration of the same files."""
+    from mcap.reader import make_reader
+
+    from skyscan.format import Dataset
+
+    tmp = None
+    if dataset is None:
+        from skyscan.generators.dataset import generate_dataset
+        from skyscan.generators.presets import resolve
+
+        tmp = tempfile.TemporaryDirectory()
+        dataset = Path(tmp.name) / "quick"
+        cfg, preset = resolve("quick")
+        print(f"perf io: generating the quick preset into {dataset} ...", file=sys.stderr)
+        generate_dataset(cfg, dataset, preset=preset)
+    ds = Dataset(dataset)
+    paths = [ds.path_of(s) for s in ds.sequence_ids]
+    size = sum(p.stat().st_size for p in paths)
+
+    def raw():
+        n = 0
+        for p in paths:
+            with open(p, "rb") as f:
+                for _, _, m in make_reader(f).iter_messages():
+                    n += len(m.data)
+        return n
+
+    def ours():
+        frames = points = 0
+        for sid in ds.sequence_ids:
+            for fr in ds.frames(sid):
+                frames += 1
+                points += len(fr.points)
+        return frames, points
+
+    payload = raw()
+    frames, points = ours()
+    t_raw = _best(raw, repeat)
+    t_ours = _best(ours, repeat)
+    out = {
+        "dataset": str(dataset), "sequences": len(paths), "frames": frames, "points": points,
+        "file_mb": size / 1e6, "payload_mb": payload / 1e6, "compression": "zstd chunks (4 MiB)",
+        "bytes_per_frame": size / frames, "bytes_per_point": size / max(points, 1),
+        "raw_mcap_frames_per_s": frames / t_raw, "skyscan_frames_per_s": frames / t_ours,
+        "raw_mcap_mb_per_s": size / 1e6 / t_raw, "skyscan_mb_per_s": size / 1e6 / t_ours,
+        "ratio": t_raw / t_ours,
+    }
+    if tmp is not None:
+        tmp.cleanup()
+    return out
+
+
+def _print(title: str, rows: dict) -> None:
+    print(title)
+    for k, v in rows.items():
+        print(f"  {k:<26} {v:.4g}" if isinstance(v, float) else f"  {k:<26} {v}")
+
+
+def run_perf(args: argparse.Namespace) -> int:
+    if args.what == "generate":
+        res = perf_generate(scans=args.scans or 50, repeat=args.repeat)
+        _print("perf generate (one core; ratio = generator rate / bare Embree rate, target >= 0.5)", res)
+    elif args.what == "io":
+        res = perf_io(args.dataset, repeat=args.repeat)
+        _print("perf io (ratio = skyscan rate / raw mcap rate, target >= 0.8)", res)
+    else:
+        raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet: it lands with the "
+                                "methods issue")
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=2))
+    return 0
