@@ -150,17 +150,10 @@ class ObjectLabel:
 
     @classmethod
     def from_json(cls, d: dict) -> "ObjectLabel":
-        return cls(
-            track_id=int(d["track_id"]),
-            class_id=int(d["class_id"]),
-            center=tuple(float(v) for v in d["center"]),
-            size=tuple(float(v) for v in d["size"]),
-            orientation=tuple(float(v) for v in d["orientation"]),
-            velocity=tuple(float(v) for v in d["velocity"]),
-            t_offset_ns=int(d["t_offset_ns"]),
-            num_points=int(d["num_points"]),
-            visible=bool(d["visible"]),
-        )
+        return cls(int(d["track_id"]), int(d["class_id"]), tuple(map(float, d["center"])),
+                   tuple(map(float, d["size"])), tuple(map(float, d["orientation"])),
+                   tuple(map(float, d["velocity"])), int(d["t_offset_ns"]), int(d["num_points"]),
+                   bool(d["visible"]))
 
 
 @dataclass(frozen=True, eq=False)

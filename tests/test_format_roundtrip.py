@@ -113,3 +113,25 @@ def test_rerun_mcap_check_passes(dataset: Path):
         for topic in ("/lidar/points", "/labels/boxes", "/tf", "/labels/objects"):
             line = next(ln for ln in out.stdout.splitlines() if topic in ln)
             assert line.split()[0] == "ok", line
+
+
+def test_lean_chunk_reader_matches_the_mcap_reader(tmp_path: Path):
+    """skyscan's fast message walk yields exactly what the mcap package reads, across chunks."""
+    from skyscan.format import write_sequence
+    from skyscan.format.chunks import iter_chunk_messages, read_metadata
+
+    from conftest import make_info
+
+    path = tmp_path / "big.mcap"
+    write_sequence(path, make_info("big"), make_frames(n_frames=8, n_points=40_000), "{}\n")
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert len(summary.chunk_indexes) >= 2
+        want = [(c.id, m.log_time, m.data) for _, c, m in reader.iter_messages(log_time_order=False)]
+        got = [(cid, t, bytes(d)) for cid, t, d in iter_chunk_messages(f, summary.chunk_indexes)]
+        assert got == want
+        (idx,) = summary.metadata_indexes
+        name, meta = read_metadata(f, idx.offset, idx.length)
+        (ref,) = list(reader.iter_metadata())
+        assert (name, meta) == (ref.name, ref.metadata)

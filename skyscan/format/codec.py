@@ -92,11 +92,17 @@ def decode_tf(data: bytes) -> np.ndarray:
     """The 4x4 world <- sensor pose from a ``foxglove.FrameTransform``."""
     msg = FrameTransform()
     msg.ParseFromString(data)
-    pose = np.eye(4)
     q = msg.rotation
-    pose[:3, :3] = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
-    pose[:3, 3] = [msg.translation.x, msg.translation.y, msg.translation.z]
-    return pose
+    x, y, z, w = q.x, q.y, q.z, q.w
+    n = x * x + y * y + z * z + w * w
+    s = 2.0 / n if n > 0 else 0.0
+    t = msg.translation
+    return np.array([
+        [1 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w), t.x],
+        [s * (x * y + z * w), 1 - s * (x * x + z * z), s * (y * z - x * w), t.y],
+        [s * (x * z - y * w), s * (y * z + x * w), 1 - s * (x * x + y * y), t.z],
+        [0.0, 0.0, 0.0, 1.0],
+    ])
 
 
 def encode_boxes(objects: tuple[ObjectLabel, ...], timestamp_ns: int, lifetime_ns: int) -> bytes:
@@ -145,5 +151,5 @@ def encode_objects(objects: tuple[ObjectLabel, ...], timestamp_ns: int) -> bytes
 
 def decode_objects(data: bytes) -> tuple[ObjectLabel, ...]:
     """Object labels from a ``skyscan.ObjectLabels`` JSON message."""
-    doc = json.loads(data)
+    doc = json.loads(bytes(data))
     return tuple(ObjectLabel.from_json(o) for o in doc["objects"])

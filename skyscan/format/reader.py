@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -13,6 +14,7 @@ from ..errors import ChecksumError, FormatError, ManifestError, MissingTopicErro
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
 from .atomic import sha256_file
+from .chunks import ChunkError, iter_chunk_messages, read_metadata
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest
 from .topics import (
     BOXES_TOPIC,
@@ -62,21 +64,24 @@ class SequenceReader:
 
     def __init__(self, path: Path):
         self.path = Path(path)
-        check_container(self.path)
-        self._file = open(self.path, "rb")
+        try:
+            self._file = open(self.path, "rb")
+        except FileNotFoundError:
+            raise FormatError(f"{self.path}: no such file") from None
         try:
             self._reader = SeekingReader(self._file)
             summary = self._reader.get_summary()
             if summary is None:
                 raise TruncatedFileError(f"{self.path}: MCAP file has no summary section")
+            self._summary = summary
             topics = {c.topic: c.id for c in summary.channels.values()}
             missing = [t for t in REQUIRED_TOPICS if t not in topics]
             if missing:
                 raise MissingTopicError(f"{self.path}: missing required topic(s) {', '.join(missing)}")
-            meta = [m for m in self._reader.iter_metadata() if m.name == METADATA_NAME]
-            if not meta:
+            index = [i for i in summary.metadata_indexes if i.name == METADATA_NAME]
+            if not index:
                 raise FormatError(f"{self.path}: no '{METADATA_NAME}' metadata record")
-            m = meta[0].metadata
+            _, m = read_metadata(self._file, index[0].offset, index[0].length)
             check_format_version(m.get("format_version", "?"), str(self.path))
             try:
                 self.info = SequenceInfo(
@@ -90,8 +95,10 @@ class SequenceReader:
             counts = summary.statistics.channel_message_counts if summary.statistics else {}
             self.num_frames = int(counts.get(topics[POINTS_TOPIC], 0))
             self.topic_counts = {t: int(counts.get(cid, 0)) for t, cid in topics.items()}
-        except McapError as e:
+            self._frame_channels = {topics[t]: t for t in _FRAME_TOPICS}
+        except (McapError, ChunkError, struct.error, UnicodeDecodeError, ValueError) as e:
             self._file.close()
+            check_container(self.path)  # a foreign or truncated file says so
             raise FormatError(f"{self.path}: unreadable MCAP ({e})") from None
         except Exception:
             self._file.close()
@@ -113,18 +120,20 @@ class SequenceReader:
                 return a.data.decode()
         raise FormatError(f"{self.path}: no {CONFIG_ATTACHMENT} attachment")
 
-    def _messages(self, topics) -> Iterator[tuple[str, int, bytes]]:
+    def _iter_messages(self, channels: dict[int, str]) -> Iterator[tuple[str, int, memoryview]]:
         try:
-            for _, channel, message in self._reader.iter_messages(topics=topics):
-                yield channel.topic, message.log_time, message.data
-        except McapError as e:
+            for cid, t, data in iter_chunk_messages(self._file, self._summary.chunk_indexes,
+                                                    set(channels)):
+                yield channels[cid], t, data
+        except (ChunkError, struct.error) as e:
             raise FormatError(f"{self.path}: corrupt MCAP data ({e})") from None
 
     def __iter__(self) -> Iterator[Frame]:
-        """Frames in time order, decoded one at a time."""
-        current: dict[str, bytes] = {}
+        """Frames in time order, decoded one at a time (the writer only appends later frames,
+        so file order is time order)."""
+        current: dict[str, memoryview] = {}
         t_current = None
-        for topic, t, data in self._messages(_FRAME_TOPICS):
+        for topic, t, data in self._iter_messages(self._frame_channels):
             if t_current is not None and t != t_current:
                 yield self._frame(t_current, current)
                 current = {}
@@ -146,7 +155,8 @@ class SequenceReader:
 
     def iter_objects(self) -> Iterator[tuple[int, tuple[ObjectLabel, ...]]]:
         """(timestamp_ns, labels) per frame, without decoding points."""
-        for _, t, data in self._messages([OBJECTS_TOPIC]):
+        channel = {cid: t for cid, t in self._frame_channels.items() if t == OBJECTS_TOPIC}
+        for _, t, data in self._iter_messages(channel):
             yield t, codec.decode_objects(data)
 
 
@@ -159,16 +169,17 @@ class Dataset:
     def __init__(self, root: Path):
         self.root = Path(root)
         self.manifest: Manifest = load_manifest(self.root)
+        self._files = {s.id: s.file for s in self.manifest.sequences}
 
     @property
     def sequence_ids(self) -> list[str]:
         return [s.id for s in self.manifest.sequences]
 
     def path_of(self, sequence_id: str) -> Path:
-        for s in self.manifest.sequences:
-            if s.id == sequence_id:
-                return self.root / SEQUENCES_DIR / s.file
-        raise ManifestError(f"{self.root}: no sequence {sequence_id!r} in the manifest")
+        try:
+            return self.root / SEQUENCES_DIR / self._files[sequence_id]
+        except KeyError:
+            raise ManifestError(f"{self.root}: no sequence {sequence_id!r} in the manifest") from None
 
     def open(self, sequence_id: str) -> SequenceReader:
         path = self.path_of(sequence_id)
