@@ -32,7 +32,7 @@ def _not_yet(args: argparse.Namespace) -> int:
 def _cmd_info(args: argparse.Namespace) -> int:
     from .info import dataset_summary, format_summary
 
-    summary = dataset_summary(Path(args.path))
+    summary = dataset_summary(Path(args.path), min_points=args.min_points)
     print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
     return 0
 
@@ -93,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", parents=[common], help="what a dataset holds")
     i.add_argument("path", type=Path)
     i.add_argument("--json", action="store_true", help="machine-readable output")
+    i.add_argument("--min-points", type=int, default=5,
+                   help="points an object needs to count as scanned (default 5, RBNN's minimum)")
     i.set_defaults(func=_cmd_info)
 
     v = sub.add_parser("validate", parents=[common], help="check a dataset's structure and versions")

@@ -9,7 +9,7 @@ from skyscan.format import Dataset, validate_dataset
 from skyscan.taxonomy import class_by_id
 
 
-def dataset_summary(root: Path) -> dict:
+def dataset_summary(root: Path, min_points: int = 5) -> dict:
     """Counts over a dataset, reading only the manifest and the label topic.
 
     Returns
@@ -17,11 +17,12 @@ def dataset_summary(root: Path) -> dict:
     dict
         ``sequences``, ``frames``, ``points``, ``splits`` (name -> count), and ``classes``:
         class name -> {``labels`` (object-frames), ``tracks`` (distinct objects), ``visible``
-        (object-frames with points), ``points`` (returns on those objects)}.
+        (object-frames with points), ``scanned`` (object-frames with at least ``min_points``
+        points: enough to form a cluster), ``points`` (returns on those objects)}.
     """
     ds = Dataset(root)
     m = ds.manifest
-    labels, visible, points = Counter(), Counter(), Counter()
+    labels, visible, scanned, points = Counter(), Counter(), Counter(), Counter()
     tracks: dict[str, set] = {}
     for sid in ds.sequence_ids:
         with ds.open(sid) as r:
@@ -30,11 +31,12 @@ def dataset_summary(root: Path) -> dict:
                     name = class_by_id(o.class_id).name
                     labels[name] += 1
                     visible[name] += int(o.visible)
+                    scanned[name] += int(o.num_points >= min_points)
                     points[name] += o.num_points
                     tracks.setdefault(name, set()).add((sid, o.track_id))
     classes = {
         name: {"labels": labels[name], "tracks": len(tracks[name]), "visible": visible[name],
-               "points": points[name]}
+               "scanned": scanned[name], "points": points[name]}
         for name in sorted(labels, key=lambda n: -labels[n])
     }
     return {
@@ -42,7 +44,8 @@ def dataset_summary(root: Path) -> dict:
         "skyscan_version": m.skyscan_version, "preset": m.preset, "seed": m.seed,
         "sequences": len(m.sequences), "frames": sum(s.frames for s in m.sequences),
         "points": sum(s.points for s in m.sequences),
-        "splits": {k: len(v) for k, v in m.splits.items()}, "classes": classes,
+        "splits": {k: len(v) for k, v in m.splits.items()}, "min_points": min_points,
+        "classes": classes,
     }
 
 
@@ -55,10 +58,18 @@ def format_summary(s: dict) -> str:
         f"frames    {s['frames']}",
         f"points    {s['points']}",
         "",
-        f"{'class':<10} {'tracks':>8} {'labels':>8} {'visible':>8} {'points':>10}",
+        f"{'class':<10} {'tracks':>8} {'labels':>8} {'visible':>8} {'scanned':>8} {'points':>10}",
     ]
+    total = {k: 0 for k in ("tracks", "labels", "visible", "scanned", "points")}
     for name, c in s["classes"].items():
-        lines.append(f"{name:<10} {c['tracks']:>8} {c['labels']:>8} {c['visible']:>8} {c['points']:>10}")
+        lines.append(f"{name:<10} {c['tracks']:>8} {c['labels']:>8} {c['visible']:>8} "
+                     f"{c['scanned']:>8} {c['points']:>10}")
+        for k in total:
+            total[k] += c[k]
+    lines.append(f"{'all':<10} {total['tracks']:>8} {total['labels']:>8} {total['visible']:>8} "
+                 f"{total['scanned']:>8} {total['points']:>10}")
+    lines.append(f"(labels: object-frames; visible: with >= 1 point; scanned: with >= "
+                 f"{s['min_points']} points)")
     return "\n".join(lines)
 
 

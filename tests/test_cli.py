@@ -20,8 +20,10 @@ def test_info_prints_counts(dataset: Path, capsys):
     # two tracks per sequence: one drone (visible), one tree (not)
     assert main(["info", str(dataset), "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert s["classes"]["drone"] == {"labels": 6, "tracks": 2, "visible": 6, "points": 42 * 6}
-    assert s["classes"]["tree"] == {"labels": 6, "tracks": 2, "visible": 0, "points": 0}
+    assert s["classes"]["drone"] == {"labels": 6, "tracks": 2, "visible": 6, "scanned": 6, "points": 42 * 6}
+    assert s["classes"]["tree"] == {"labels": 6, "tracks": 2, "visible": 0, "scanned": 0, "points": 0}
+    assert main(["info", str(dataset), "--json", "--min-points", "43"]) == 0
+    assert json.loads(capsys.readouterr().out)["classes"]["drone"]["scanned"] == 0
 
 
 def test_validate_ok_and_bad(dataset: Path, capsys):
