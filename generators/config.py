@@ -88,6 +88,7 @@ class SceneConfig:
     tree_height_m: tuple[float, float] = (4.0, 12.0)
     canopy_radius_m: tuple[float, float] = (1.2, 3.0)
     leaf_density_per_m3: tuple[float, float] = (60.0, 160.0)
+    leaf_size_m: float = 0.15
     tree_pool_size: int = 64
     tree_pool_seed: int = 0
     drone_altitude_m: tuple[float, float] = (0.5, 12.5)
@@ -116,6 +117,7 @@ class MotionConfig:
     range_m: tuple[float, float] = (10.0, 25.0)
     altitude_m: tuple[float, float] | None = None
     drones: tuple[int, int] = (2, 3)
+    crossing_altitude_gap_m: float = 1.2
     canopy_offset: tuple[float, float] = (0.3, 0.7)
     turn_rate_dps: tuple[float, float] = (20.0, 60.0)
     jitter_mps2: float = 0.3

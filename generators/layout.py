@@ -20,17 +20,17 @@ def random_tree_mesh(rng: np.random.Generator, cfg: SceneConfig) -> ObjectMesh:
     if cfg.tree_pool_size <= 0:
         return meshes.tree(rng, float(rng.uniform(*cfg.tree_height_m)),
                            float(rng.uniform(*cfg.canopy_radius_m)),
-                           float(rng.uniform(*cfg.leaf_density_per_m3)))
+                           float(rng.uniform(*cfg.leaf_density_per_m3)), cfg.leaf_size_m)
     k = int(rng.integers(cfg.tree_pool_size))
-    return _pool_tree(cfg.tree_height_m, cfg.canopy_radius_m, cfg.leaf_density_per_m3,
+    return _pool_tree(cfg.tree_height_m, cfg.canopy_radius_m, cfg.leaf_density_per_m3, cfg.leaf_size_m,
                       cfg.tree_pool_seed, k)
 
 
 @lru_cache(maxsize=512)
-def _pool_tree(height_m, canopy_radius_m, density, seed: int, k: int) -> ObjectMesh:
+def _pool_tree(height_m, canopy_radius_m, density, leaf_size_m: float, seed: int, k: int) -> ObjectMesh:
     rng = np.random.default_rng(np.random.SeedSequence([seed, k]))
     return meshes.tree(rng, float(rng.uniform(*height_m)), float(rng.uniform(*canopy_radius_m)),
-                       float(rng.uniform(*density)))
+                       float(rng.uniform(*density)), leaf_size_m)
 
 
 def random_drone(rng: np.random.Generator, cfg: SceneConfig) -> Body:

@@ -90,7 +90,7 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
             direction = np.array([np.cos(heading), np.sin(heading)])
             start = cross - direction * v * duration_s / 2
             d = random_drone(rng, scene)
-            objs.append(SceneObject(i + 1, d.mesh, linear((*start, base_alt + 1.2 * i), heading, v), d.scale))
+            objs.append(SceneObject(i + 1, d.mesh, linear((*start, base_alt + m.crossing_altitude_gap_m * i), heading, v), d.scale))
     elif s == "range_sweep":
         r0 = float(m.range_m[0])
         az = float(rng.uniform(0, 2 * np.pi))

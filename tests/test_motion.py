@@ -103,3 +103,21 @@ def test_labels_follow_the_points():
         assert np.all(np.abs(local) <= np.asarray(lab.size) / 2 + 0.03), tid
     np.testing.assert_allclose(by_id[1].velocity, (0.0, -10.0, 0.0), atol=1e-9)
     assert set(np.unique(frame.points.class_id)) == {1, 3}
+
+
+def test_tilted_mount_points_and_labels_land_in_the_world():
+    box = mesh_object(trimesh.creation.box(extents=(1.0, 2.0, 1.5)), 1, "cube",
+                      linear((9.0, 1.0, 4.0), 0.4, 0.0))
+    g = group(mount={"height_m": 1.5, "pitch_deg": 15.0, "roll_deg": 3.0, "yaw_deg": 10.0})
+    (frame,) = generate_frames(g, np.random.SeedSequence(0), objects=[box])
+    pose = frame.sensor_pose
+    pts = frame.points.xyz.astype(np.float64)
+    world = pts @ pose[:3, :3].T + pose[:3, 3]
+    _, dist, _ = trimesh.proximity.closest_point(
+        trimesh.Trimesh(box.world_vertices(0.0), box.mesh.faces, process=False), world)
+    assert len(pts) > 100 and dist.max() < 1e-3
+    lab = frame.objects[0]
+    np.testing.assert_allclose(pose[:3, :3] @ np.asarray(lab.center) + pose[:3, 3], (9.0, 1.0, 4.0),
+                               atol=1e-9)
+    R_world = pose[:3, :3] @ Rotation.from_quat(lab.orientation).as_matrix()
+    np.testing.assert_allclose(R_world, Rotation.from_euler("z", 0.4).as_matrix(), atol=1e-9)

@@ -98,3 +98,23 @@ def test_detection_probability_is_half_at_the_reference():
                               np.array([50.0, 50 * np.sqrt(8), 25.0, 50 / np.sqrt(2)]), cfg)
     # 0.8 at 50 sqrt(8) m has the same q; at half the range q is 4x: 1 / (1 + 4**-4)
     np.testing.assert_allclose(p, [0.5, 0.5, 1 / (1 + 0.25**4), 0.5])
+
+
+def test_ground_plane_is_scanned_when_asked():
+    from skyscan.config import from_dict
+    from skyscan.generators.config import GroupConfig
+
+    g = from_dict(GroupConfig, {"name": "t", "background": False,
+                                "sensor": {"mount": {"height_m": 2.0},
+                                           "noise": {"range_sigma_m": 0.0, "dropout": False}},
+                                "scene": {"ground": True}})
+    (frame,) = generate_frames(g, np.random.SeedSequence(0), objects=[])
+    p = frame.points
+    assert set(np.unique(p.class_id)) == {9} and set(np.unique(p.instance)) == {0}
+    np.testing.assert_allclose(p.xyz[:, 2], -2.0, atol=1e-4)  # the ground, seen from 2 m up
+    r = np.linalg.norm(p.xyz, axis=1)
+    assert r.max() <= 120.0 + 1e-4
+    # every downward laser reaches the ground within 120 m: 2 m / sin(-el) <= 120 m
+    el = np.radians(_calibrated_elevations())
+    reach = (el < 0) & (2.0 / np.sin(-np.minimum(el, -1e-9)) <= 120.0)
+    assert set(np.unique(p.ring)) == set(np.flatnonzero(reach))
