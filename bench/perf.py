@@ -22,17 +22,26 @@ import numpy as np
 from skyscan.errors import NotAvailableError
 
 
-def _best(fn, repeat: int) -> float:
+def _times(fn, repeat: int) -> list[float]:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return min(times)
+    return times
 
 
-def perf_generate(scans: int = 50, repeat: int = 3, preset: str = "paper") -> dict:
-    """Full generator vs bare Embree on the first ``scans`` scenes of ``preset``."""
+def _best(fn, repeat: int) -> float:
+    return min(_times(fn, repeat))
+
+
+def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> dict:
+    """Full generator vs bare Embree on the first ``scans`` scenes of ``preset``.
+
+    The generator's time includes building the tree and drone pools' meshes and BVHs as the scans
+    need them (after the first scan, which warms the caches of both sides); over a whole dataset
+    that cost is spread thinner than over a few hundred scans.
+    """
     from embreex import rtcore_scene
     from embreex.mesh_construction import TriangleMesh
 
@@ -54,8 +63,9 @@ def perf_generate(scans: int = 50, repeat: int = 3, preset: str = "paper") -> di
                             SequenceInfo(f"s{i:05d}", "1.0.0", "perf", GENERATOR_NAME, preset, i, "-",
                                          group.sensor.model), config_yaml)
                 for i, seed in enumerate(seeds)]
-        write_job(jobs[0])  # warm caches (ray directions, mesh templates)
-        t_gen = _best(lambda: [write_job(j) for j in jobs], repeat)
+        write_job(jobs[0])  # warm the per-sensor caches (ray directions, mesh templates)
+        gen_times = _times(lambda: [write_job(j) for j in jobs], max(repeat, 2))
+        t_cold, t_gen = gen_times[0], min(gen_times[1:])
         mb = sum(j.path.stat().st_size for j in jobs) / 1e6
 
     # the bare reference: the same scenes' triangles in one Embree scene, one full cast per sweep
@@ -78,9 +88,10 @@ def perf_generate(scans: int = 50, repeat: int = 3, preset: str = "paper") -> di
     return {
         "preset": preset, "scans": scans, "rays_per_scan": n_rays,
         "generator_scans_per_s": scans / t_gen, "bare_embree_scans_per_s": scans / t_bare,
+        "generator_cold_scans_per_s": scans / t_cold,
         "generator_mrays_per_s": scans * n_rays / t_gen / 1e6,
         "bare_embree_mrays_per_s": scans * n_rays / t_bare / 1e6,
-        "ratio": t_bare / t_gen, "mcap_mb_written": mb,
+        "ratio": t_bare / t_gen, "ratio_cold": t_bare / t_cold, "mcap_mb_written": mb,
     }
 
 
@@ -145,8 +156,9 @@ def _print(title: str, rows: dict) -> None:
 
 def run_perf(args: argparse.Namespace) -> int:
     if args.what == "generate":
-        res = perf_generate(scans=args.scans or 50, repeat=args.repeat)
-        _print("perf generate (one core; ratio = generator rate / bare Embree rate, target >= 0.5)", res)
+        res = perf_generate(scans=args.scans or 300, repeat=args.repeat)
+        _print("perf generate (one core; ratio = generator rate / bare Embree rate, target >= 0.5;\n"
+               "  cold = the first pass, which also builds the tree and drone pools)", res)
     elif args.what == "io":
         res = perf_io(args.dataset, repeat=args.repeat)
         _print("perf io (ratio = skyscan rate / raw mcap rate, target >= 0.8)", res)

@@ -86,11 +86,11 @@ class SceneObject:
         lo, hi = self.scale * self.mesh.bounds
         if self.moving:
             pos, yaw, vel = self.trajectory.state([t])
+            R, c, yaw, vel = yaw_matrices(yaw)[0], pos[0], float(yaw[0]), vel[0]
         else:
-            pos, yaw, vel = self.trajectory.position([0.0]), [self.trajectory.heading_rad], np.zeros((1, 3))
-        R = yaw_matrices(np.asarray(yaw, float))[0]
-        centre = R @ ((lo + hi) / 2) + pos[0]
-        return centre, hi - lo, float(yaw[0]), vel[0]
+            R, c = self.pose([0.0])
+            R, c, yaw, vel = R[0], c[0], self.trajectory.heading_rad, np.zeros(3)
+        return R @ ((lo + hi) / 2) + c, hi - lo, yaw, vel
 
 
 def _corners(bounds: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from skyscan.frame import Frame, ObjectLabel, Points
+from skyscan.rotations import quat_from_matrix, quat_mul, yaw_quat
 
 from .config import GroupConfig
 from .raycast import Hits, SweepGeometry, cast_ground, cast_moving, cast_static
@@ -48,19 +49,11 @@ def frame_period_ns(group: GroupConfig) -> int:
     return int(round(1e9 / group.sensor.rotation_hz))
 
 
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of quaternions in (x, y, z, w) order."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
-
-
 def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep_ns: int,
                   pose: np.ndarray) -> tuple[ObjectLabel, ...]:
     """One label per object, in the sensor frame, at the median firing time of its points."""
     R_s, origin = pose[:3, :3], pose[:3, 3]
-    qx, qy, qz, qw = Rotation.from_matrix(R_s).as_quat()
+    qx, qy, qz, qw = quat_from_matrix(R_s)
     q_inv = np.array([-qx, -qy, -qz, qw])
     labels = []
     order = np.argsort(points.instance, kind="stable")
@@ -70,7 +63,7 @@ def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep
         n = int(hi - lo)
         t_ns = int(np.median(points.t_offset_ns[order[lo:hi]])) if n else sweep_ns // 2
         centre, size, yaw, vel = o.box(t0_s + t_ns * 1e-9)
-        q = _quat_mul(q_inv, np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]))
+        q = quat_mul(q_inv, yaw_quat(yaw))
         labels.append(ObjectLabel(
             track_id=o.track_id, class_id=o.class_id,
             center=tuple(float(v) for v in R_s.T @ (centre - origin)),

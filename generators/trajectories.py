@@ -97,6 +97,10 @@ class Trajectory:
 
     def _eval(self, t):
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        if not self.segments and self.speed_mps == 0 and self.climb_mps == 0:  # at rest
+            n = t.size
+            return (np.broadcast_to(np.asarray(self.start, float), (n, 3)).copy(),
+                    np.full(n, float(self.heading_rad)), np.zeros((n, 3)))
         idx = np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0, len(self._starts) - 1)
         pos = np.empty((t.size, 3))
         psi_t = np.empty(t.size)

@@ -135,3 +135,19 @@ def test_lean_chunk_reader_matches_the_mcap_reader(tmp_path: Path):
         name, meta = read_metadata(f, idx.offset, idx.length)
         (ref,) = list(reader.iter_metadata())
         assert (name, meta) == (ref.name, ref.metadata)
+
+
+def test_rotation_helpers_agree_with_scipy():
+    from scipy.spatial.transform import Rotation
+
+    from skyscan.rotations import matrix_from_quat, quat_from_matrix, quat_mul
+
+    rots = Rotation.random(200, random_state=np.random.default_rng(0))
+    for r in rots:
+        q = r.as_quat()
+        q = -q if q[3] < 0 else q
+        np.testing.assert_allclose(quat_from_matrix(r.as_matrix()), q, atol=1e-12)
+        np.testing.assert_allclose(matrix_from_quat(q), r.as_matrix(), atol=1e-12)
+    a, b = rots[0], rots[1]
+    np.testing.assert_allclose(matrix_from_quat(quat_mul(a.as_quat(), b.as_quat())),
+                               (a * b).as_matrix(), atol=1e-12)

@@ -22,9 +22,9 @@ from foxglove_schemas_protobuf.TextPrimitive_pb2 import TextPrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.duration_pb2 import Duration
 from google.protobuf.timestamp_pb2 import Timestamp
-from scipy.spatial.transform import Rotation
 
 from ..frame import ObjectLabel, Points
+from ..rotations import matrix_from_quat, quat_from_matrix
 from ..taxonomy import class_by_id
 from .topics import POINT_DTYPE, POINT_LAYOUT, POINT_STRIDE, SENSOR_FRAME, WORLD_FRAME
 
@@ -76,7 +76,7 @@ def decode_points(data: bytes) -> Points:
 def encode_tf(sensor_pose: np.ndarray, timestamp_ns: int) -> bytes:
     """A ``foxglove.FrameTransform`` world -> lidar from a 4x4 world <- sensor pose."""
     pose = np.asarray(sensor_pose, dtype=np.float64)
-    qx, qy, qz, qw = Rotation.from_matrix(pose[:3, :3]).as_quat()
+    qx, qy, qz, qw = quat_from_matrix(pose[:3, :3])
     t = pose[:3, 3]
     msg = FrameTransform(
         timestamp=_timestamp(timestamp_ns),
@@ -92,17 +92,11 @@ def decode_tf(data: bytes) -> np.ndarray:
     """The 4x4 world <- sensor pose from a ``foxglove.FrameTransform``."""
     msg = FrameTransform()
     msg.ParseFromString(data)
-    q = msg.rotation
-    x, y, z, w = q.x, q.y, q.z, q.w
-    n = x * x + y * y + z * z + w * w
-    s = 2.0 / n if n > 0 else 0.0
-    t = msg.translation
-    return np.array([
-        [1 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w), t.x],
-        [s * (x * y + z * w), 1 - s * (x * x + z * z), s * (y * z - x * w), t.y],
-        [s * (x * z - y * w), s * (y * z + x * w), 1 - s * (x * x + y * y), t.z],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    q, t = msg.rotation, msg.translation
+    pose = np.eye(4)
+    pose[:3, :3] = matrix_from_quat((q.x, q.y, q.z, q.w))
+    pose[:3, 3] = (t.x, t.y, t.z)
+    return pose
 
 
 def encode_boxes(objects: tuple[ObjectLabel, ...], timestamp_ns: int, lifetime_ns: int) -> bytes:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
@@ -84,6 +86,7 @@ OBJECT_LABELS_JSONSCHEMA = {
 }
 
 
+@lru_cache(maxsize=None)
 def file_descriptor_set(message_class) -> bytes:
     """The serialized FileDescriptorSet of ``message_class`` and its imports (MCAP protobuf schema)."""
     fds = FileDescriptorSet()
