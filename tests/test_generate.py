@@ -130,3 +130,16 @@ def test_resume_refuses_another_config(tmp_path: Path, capsys):
     DatasetWriter(out, config_sha256(cfg))  # an interrupted run that wrote nothing yet
     assert main(["generate", "tiny", "--seed", "3", "--out", str(out), "--resume", "--no-progress"]) == 1
     assert "another config" in capsys.readouterr().err
+
+
+def test_generated_files_pass_rerun_mcap_check(tiny_serial: Path):
+    from test_format_roundtrip import _rerun
+
+    if not _rerun():
+        pytest.skip("the rerun binary ships with rerun-sdk")
+    for name in ("linear-00000.mcap", "scene-00000.mcap"):
+        out = subprocess.run([_rerun(), "mcap", "check", "--full", str(tiny_serial / "sequences" / name)],
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, out.stdout + out.stderr
+        assert sum(line.split()[0] == "ok" for line in out.stdout.splitlines()
+                   if line.strip().startswith(("ok", "warn", "err"))) == 4
