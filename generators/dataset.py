@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from skyscan.config import config_sha256, dump_yaml, to_dict
-from skyscan.errors import NotAvailableError
+from skyscan.errors import NotAvailableError, SkyscanError
 from skyscan.format import DatasetWriter, Manifest, SequenceRecord, SequenceWriter
 from skyscan.frame import SequenceInfo
 from skyscan.version import FORMAT_VERSION, __version__
@@ -62,10 +62,13 @@ def splits(cfg: GeneratorConfig) -> dict[str, list[str]]:
 
 def write_job(job: SequenceJob) -> SequenceRecord:
     """Generate and write one sequence (runs in a worker process)."""
-    with SequenceWriter(job.path, job.info, job.config_yaml,
-                        box_lifetime_ns=frame_period_ns(job.group) * 3 // 2) as w:
-        for frame in generate_frames(job.group, job.seed):
-            w.write(frame)
+    try:
+        with SequenceWriter(job.path, job.info, job.config_yaml,
+                            box_lifetime_ns=frame_period_ns(job.group) * 3 // 2) as w:
+            for frame in generate_frames(job.group, job.seed):
+                w.write(frame)
+    except SkyscanError as e:  # say which sequence, keep the error's type
+        raise type(e)(f"sequence {job.sequence_id}: {e}") from e
     assert w.record is not None
     return w.record
 

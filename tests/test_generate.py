@@ -143,3 +143,14 @@ def test_generated_files_pass_rerun_mcap_check(tiny_serial: Path):
         assert out.returncode == 0, out.stdout + out.stderr
         assert sum(line.split()[0] == "ok" for line in out.stdout.splitlines()
                    if line.strip().startswith(("ok", "warn", "err"))) == 4
+
+
+def test_impossible_layout_is_one_clear_cli_error(tmp_path: Path, capsys):
+    cfg_path = tmp_path / "crowded.yaml"
+    cfg_path.write_text("preset: tiny\nscene: {field_size_m: 12.0, trees: [40, 40], max_tries: 30}\n"
+                        "groups:\n  - {name: scene, scenario: static, count: 2}\n")
+    out = tmp_path / "d"
+    assert main(["generate", str(cfg_path), "--out", str(out), "--workers", "2", "--no-progress"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sequence scene-0000" in err[0] and "cannot place object" in err[0]
+    assert not validate_dataset(out).ok
