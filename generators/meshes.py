@@ -140,7 +140,7 @@ def tree(rng: np.random.Generator, height_m: float, canopy_radius_m: float,
     trunk_r = float(np.clip(0.04 * height_m, 0.08, 0.35))
     b.part(_template("cylinder", 10), (trunk_r, trunk_r, canopy_base + 0.6 * canopy_h),
            reflectivity=_uniform(rng, REFLECTIVITY["bark"]))
-    for k in range(int(rng.integers(3, 6))):  # main branches into the canopy
+    for _ in range(int(rng.integers(3, 6))):  # main branches into the canopy
         a = rng.uniform(0, 2 * np.pi)
         tilt = rng.uniform(0.5, 1.0)
         length = 0.7 * canopy_radius_m

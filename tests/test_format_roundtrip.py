@@ -72,7 +72,7 @@ def test_decodes_with_plain_mcap_and_protobuf_decoder(dataset: Path):
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for schema, channel, message in reader.iter_messages():
             seen.setdefault(channel.topic, []).append((schema.name, schema.encoding, message))
-        for schema, channel, message, decoded in reader.iter_decoded_messages(
+        for _, channel, message, decoded in reader.iter_decoded_messages(
                 topics=["/lidar/points", "/tf", "/labels/boxes"]):
             i = (message.log_time - 1_000_000_000) // 100_000_000
             if channel.topic == "/lidar/points":

@@ -36,7 +36,7 @@ def test_same_seed_same_dataset_with_any_worker_count(tiny_serial: Path, tmp_pat
     assert _shas(tmp_path / "par") == _shas(tiny_serial)  # byte-identical files
     a, b = Dataset(tiny_serial), Dataset(tmp_path / "par")
     for sid in a.sequence_ids:
-        for fa, fb in zip(a.frames(sid), b.frames(sid)):
+        for fa, fb in zip(a.frames(sid), b.frames(sid), strict=True):
             assert fa.points.equals(fb.points) and fa.objects == fb.objects
 
 

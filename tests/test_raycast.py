@@ -34,8 +34,8 @@ def test_cone_selection_equals_casting_every_ray(monkeypatch):
     monkeypatch.setattr(raycast.SweepGeometry, "cone", _all_rays)
     slow = [_frames(gc, s) for gc, s in cases]
     n_points = 0
-    for a, b in zip(fast, slow):
-        for fa, fb in zip(a, b):
+    for a, b in zip(fast, slow, strict=True):
+        for fa, fb in zip(a, b, strict=True):
             assert fa.points.equals(fb.points) and fa.objects == fb.objects
             n_points += len(fa.points)
     assert n_points > 5000

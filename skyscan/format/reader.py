@@ -17,7 +17,6 @@ from .atomic import sha256_file
 from .chunks import ChunkError, iter_chunk_messages, read_metadata
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest
 from .topics import (
-    BOXES_TOPIC,
     CONFIG_ATTACHMENT,
     METADATA_NAME,
     OBJECTS_TOPIC,
