@@ -18,9 +18,16 @@ def _jitter(rng: np.random.Generator, m: MotionConfig, duration_s: float) -> tup
                          float(rng.normal(0, j / 3))) for _ in range(n))
 
 
-def _maneuvers(rng: np.random.Generator, m: MotionConfig, duration_s: float) -> tuple[Segment, ...]:
-    """A random programme of straight legs, turns, speed changes and climbs."""
-    segs, t = [], 0.0
+def _maneuvers(rng: np.random.Generator, m: MotionConfig, duration_s: float, speed_mps: float,
+               altitude_m: float, altitude_range: tuple[float, float]) -> tuple[Segment, ...]:
+    """A random programme of straight legs, turns, speed changes and climbs.
+
+    Speed changes keep the speed within half the lowest and 1.5 times the highest of
+    ``speed_mps``; a climb accelerates for half its duration and decelerates for the other half,
+    changing the altitude by ``a (d / 2) ** 2``, with its sign chosen to stay in ``altitude_range``.
+    """
+    segs, t, z, v = [], 0.0, altitude_m, speed_mps
+    v_lo, v_hi = 0.5 * m.speed_mps[0], 1.5 * m.speed_mps[1]
     while t < duration_s + 1:
         kind = rng.choice(["straight", "turn", "speed", "climb"])
         d = float(rng.uniform(0.8, 2.0))
@@ -30,10 +37,24 @@ def _maneuvers(rng: np.random.Generator, m: MotionConfig, duration_s: float) -> 
             rate = np.deg2rad(rng.uniform(*m.turn_rate_dps)) * rng.choice([-1, 1])
             segs.append(Segment(d, turn_rate_rps=float(rate)))
         elif kind == "speed":
-            segs.append(Segment(d, accel_mps2=float(rng.uniform(1, 3) * rng.choice([-1, 1]))))
-        else:  # climb then level off, so altitude changes by a bounded amount
+            a = float(rng.uniform(1, 3) * rng.choice([-1, 1]))
+            if not v_lo <= v + a * d <= v_hi:
+                a = -a
+            if v_lo <= v + a * d <= v_hi:
+                segs.append(Segment(d, accel_mps2=a))
+                v += a * d
+            else:
+                segs.append(Segment(d))
+        else:
             a = float(rng.uniform(0.5, 1.5) * rng.choice([-1, 1]))
-            segs += [Segment(d / 2, climb_accel_mps2=a), Segment(d / 2, climb_accel_mps2=-a)]
+            dz = a * (d / 2) ** 2
+            if not altitude_range[0] <= z + dz <= altitude_range[1]:
+                a, dz = -a, -dz
+            if altitude_range[0] <= z + dz <= altitude_range[1]:
+                segs += [Segment(d / 2, climb_accel_mps2=a), Segment(d / 2, climb_accel_mps2=-a)]
+                z += dz
+            else:
+                segs.append(Segment(d))
         t += d
     return tuple(segs)
 
@@ -58,9 +79,11 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
         n = int(rng.integers(scene.drones[0], scene.drones[1] + 1))
         for i in range(n):
             start, heading = _tangential_start(rng, m, float(rng.uniform(*alt_range)))
-            segs = _jitter(rng, m, duration_s) if s == "linear" else _maneuvers(rng, m, duration_s)
+            v0 = speed()
+            segs = (_jitter(rng, m, duration_s) if s == "linear"
+                    else _maneuvers(rng, m, duration_s, v0, start[2], alt_range))
             d = random_drone(rng, scene)
-            objs.append(SceneObject(i + 1, d.mesh, Trajectory(start, heading, speed(), 0.0, segs), d.scale))
+            objs.append(SceneObject(i + 1, d.mesh, Trajectory(start, heading, v0, 0.0, segs), d.scale))
     elif s == "canopy_pass":
         tree = random_tree_mesh(rng, scene)
         lo, hi = tree.bounds

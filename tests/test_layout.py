@@ -111,3 +111,17 @@ def test_bad_generator_config_names_key_and_file(tmp_path, text, message):
     with pytest.raises(ConfigError) as e:
         resolve(path)
     assert message in str(e.value) and ("bad.yaml" in str(e.value) or "preset" in message)
+
+
+def test_maneuvering_drones_stay_within_their_altitudes():
+    g = from_dict(GroupConfig, {"name": "m", "scenario": "maneuver", "frames": 100, "background": False,
+                                "scene": {"drones": [2, 2], "drone_altitude_m": [3.0, 8.0]}})
+    times = np.linspace(0, 10, 201)
+    for seed in range(10):
+        for o in build_objects(np.random.default_rng(seed), g, 10.0, times):
+            z = o.trajectory.position(times)[:, 2]
+            assert 3.0 - 1e-9 <= z.min() and z.max() <= 8.0 + 1e-9
+            # flying forwards, never backwards: the velocity along the heading stays above 0.5 * 4 m/s
+            pos, yaw, vel = o.trajectory.state(times)
+            forward = vel[:, 0] * np.cos(yaw) + vel[:, 1] * np.sin(yaw)
+            assert forward.min() >= 0.5 * g.motion.speed_mps[0] - 1e-9
