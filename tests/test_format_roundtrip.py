@@ -151,3 +151,30 @@ def test_rotation_helpers_agree_with_scipy():
     a, b = rots[0], rots[1]
     np.testing.assert_allclose(matrix_from_quat(quat_mul(a.as_quat(), b.as_quat())),
                                (a * b).as_matrix(), atol=1e-12)
+
+
+@pytest.mark.parametrize("compression, chunked", [("lz4", True), ("none", True), ("none", False)])
+def test_files_rewritten_by_other_tools_still_read(tmp_path: Path, dataset: Path, compression, chunked):
+    """A sequence re-saved with other chunking or compression reads back the same frames."""
+    from mcap.writer import CompressionType, Writer
+
+    src = dataset / "sequences" / "seq000.mcap"
+    dst = tmp_path / "resaved.mcap"
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out, compression=CompressionType[compression.upper()], use_chunking=chunked)
+        w.start()
+        for sid, schema in summary.schemas.items():
+            w.register_schema(schema.name, schema.encoding, schema.data)
+        for cid, ch in summary.channels.items():
+            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        for _, ch, m in reader.iter_messages():
+            w.add_message(ch.id, m.log_time, m.data, m.publish_time)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        w.finish()
+    got, want = list(SequenceReader(dst)), list(SequenceReader(src))
+    assert len(got) == len(want) == 3
+    for g, w_ in zip(got, want, strict=True):
+        assert g.points.equals(w_.points) and g.objects == w_.objects

@@ -1,7 +1,7 @@
 """A lean reader for the message records of an MCAP file's chunks.
 
 skyscan's files are written by :mod:`.writer`: zstd chunks whose records are schemas, channels and
-messages. Walking the chunk index of the (already parsed) summary and unpacking message records
+messages (lz4 and uncompressed chunks, as other MCAP tools may write them, read too). Walking the chunk index of the (already parsed) summary and unpacking message records
 with :mod:`struct` reads them several times faster than the general record reader of the ``mcap``
 package, which stays the reference for everything else (summary, metadata, attachments).
 """
@@ -12,6 +12,7 @@ import struct
 from collections.abc import Iterator
 from typing import BinaryIO
 
+import lz4.frame
 import zstandard
 from mcap.records import ChunkIndex
 
@@ -59,10 +60,12 @@ def iter_chunk_messages(f: BinaryIO, chunk_indexes: list[ChunkIndex],
                 data = _zstd.decompress(body, max_output_size=size)
             except zstandard.ZstdError as e:
                 raise ChunkError(f"chunk at byte {ci.chunk_start_offset}: {e}") from None
+        elif compression == "lz4":
+            data = lz4.frame.decompress(body)
         elif compression == "":
             data = bytes(body)
         else:
-            raise ChunkError(f"chunk compression {compression!r} is not one skyscan writes")
+            raise ChunkError(f"chunk compression {compression!r} is not supported (zstd, lz4, none)")
         view = memoryview(data)
         pos, end = 0, len(data)
         while pos < end:

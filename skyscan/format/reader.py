@@ -121,10 +121,15 @@ class SequenceReader:
 
     def _iter_messages(self, channels: dict[int, str]) -> Iterator[tuple[str, int, memoryview]]:
         try:
+            if not self._summary.chunk_indexes:  # an unchunked file: the mcap package's linear walk
+                for _, channel, message in self._reader.iter_messages(log_time_order=False):
+                    if channel.id in channels:
+                        yield channels[channel.id], message.log_time, memoryview(message.data)
+                return
             for cid, t, data in iter_chunk_messages(self._file, self._summary.chunk_indexes,
                                                     set(channels)):
                 yield channels[cid], t, data
-        except (ChunkError, struct.error) as e:
+        except (ChunkError, McapError, struct.error, RuntimeError) as e:
             raise FormatError(f"{self.path}: corrupt MCAP data ({e})") from None
 
     def __iter__(self) -> Iterator[Frame]:
