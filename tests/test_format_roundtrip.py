@@ -118,7 +118,7 @@ def test_rerun_mcap_check_passes(dataset: Path):
 def test_lean_chunk_reader_matches_the_mcap_reader(tmp_path: Path):
     """skyscan's fast message walk yields exactly what the mcap package reads, across chunks."""
     from skyscan.format import write_sequence
-    from skyscan.format.chunks import iter_chunk_messages, read_metadata
+    from skyscan.format.lean import iter_chunk_messages, read_metadata, read_summary
 
     from conftest import make_info
 
@@ -129,7 +129,13 @@ def test_lean_chunk_reader_matches_the_mcap_reader(tmp_path: Path):
         summary = reader.get_summary()
         assert len(summary.chunk_indexes) >= 2
         want = [(c.id, m.log_time, m.data) for _, c, m in reader.iter_messages(log_time_order=False)]
-        got = [(cid, t, bytes(d)) for cid, t, d in iter_chunk_messages(f, summary.chunk_indexes)]
+        lean = read_summary(f)
+        assert lean.chunks == sorted((c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes)
+        assert lean.channels == {i: (c.topic, c.schema_id) for i, c in summary.channels.items()}
+        assert lean.schemas == {i: (s.name, s.encoding) for i, s in summary.schemas.items()}
+        assert lean.message_counts == summary.statistics.channel_message_counts
+        assert lean.metadata == {m.name: (m.offset, m.length) for m in summary.metadata_indexes}
+        got = [(cid, t, bytes(d)) for cid, t, d in iter_chunk_messages(f, lean.chunks)]
         assert got == want
         (idx,) = summary.metadata_indexes
         name, meta = read_metadata(f, idx.offset, idx.length)

@@ -14,7 +14,7 @@ from ..errors import ChecksumError, FormatError, ManifestError, MissingTopicErro
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
 from .atomic import sha256_file
-from .chunks import ChunkError, iter_chunk_messages, read_metadata
+from .lean import ChunkError, LeanSummary, iter_chunk_messages, read_metadata, read_summary
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest
 from .topics import (
     CONFIG_ATTACHMENT,
@@ -59,6 +59,8 @@ class SequenceReader:
     info : SequenceInfo
     num_frames : int
         From the file's statistics (messages on ``/lidar/points``).
+    topic_counts : dict of str to int
+        Messages per topic.
     """
 
     def __init__(self, path: Path):
@@ -68,19 +70,19 @@ class SequenceReader:
         except FileNotFoundError:
             raise FormatError(f"{self.path}: no such file") from None
         try:
-            self._reader = SeekingReader(self._file)
-            summary = self._reader.get_summary()
-            if summary is None:
-                raise TruncatedFileError(f"{self.path}: MCAP file has no summary section")
+            if self._file.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise NotMcapError(f"{self.path}: not an MCAP file (it does not start with the MCAP magic)")
+            summary = read_summary(self._file)
+            if summary is None or not summary.chunks:
+                summary = self._summary_from_mcap()
             self._summary = summary
-            topics = {c.topic: c.id for c in summary.channels.values()}
+            topics = {topic: cid for cid, (topic, _) in summary.channels.items()}
             missing = [t for t in REQUIRED_TOPICS if t not in topics]
             if missing:
                 raise MissingTopicError(f"{self.path}: missing required topic(s) {', '.join(missing)}")
-            index = [i for i in summary.metadata_indexes if i.name == METADATA_NAME]
-            if not index:
+            if METADATA_NAME not in summary.metadata:
                 raise FormatError(f"{self.path}: no '{METADATA_NAME}' metadata record")
-            _, m = read_metadata(self._file, index[0].offset, index[0].length)
+            _, m = read_metadata(self._file, *summary.metadata[METADATA_NAME])
             check_format_version(m.get("format_version", "?"), str(self.path))
             try:
                 self.info = SequenceInfo(
@@ -91,7 +93,7 @@ class SequenceReader:
                 )
             except KeyError as e:
                 raise FormatError(f"{self.path}: metadata record lacks {e.args[0]!r}") from None
-            counts = summary.statistics.channel_message_counts if summary.statistics else {}
+            counts = summary.message_counts
             self.num_frames = int(counts.get(topics[POINTS_TOPIC], 0))
             self.topic_counts = {t: int(counts.get(cid, 0)) for t, cid in topics.items()}
             self._frame_channels = {topics[t]: t for t in _FRAME_TOPICS}
@@ -102,6 +104,25 @@ class SequenceReader:
         except Exception:
             self._file.close()
             raise
+
+    def _summary_from_mcap(self) -> LeanSummary:
+        """The summary through the ``mcap`` package (files written without chunk indexes)."""
+        summary = self._mcap().get_summary()
+        if summary is None:
+            raise TruncatedFileError(f"{self.path}: MCAP file has no summary section")
+        stats = summary.statistics
+        return LeanSummary(
+            schemas={i: (s.name, s.encoding) for i, s in summary.schemas.items()},
+            channels={i: (c.topic, c.schema_id) for i, c in summary.channels.items()},
+            message_counts=dict(stats.channel_message_counts) if stats else {},
+            chunks=sorted((c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes),
+            metadata={m.name: (m.offset, m.length) for m in summary.metadata_indexes},
+        )
+
+    def _mcap(self) -> SeekingReader:
+        """The ``mcap`` package's reader over this file (it starts by checking the magic)."""
+        self._file.seek(0)
+        return SeekingReader(self._file)
 
     def close(self) -> None:
         self._file.close()
@@ -114,20 +135,19 @@ class SequenceReader:
 
     def config_yaml(self) -> str:
         """The resolved config attached to the file."""
-        for a in self._reader.iter_attachments():
+        for a in self._mcap().iter_attachments():
             if a.name == CONFIG_ATTACHMENT:
                 return a.data.decode()
         raise FormatError(f"{self.path}: no {CONFIG_ATTACHMENT} attachment")
 
     def _iter_messages(self, channels: dict[int, str]) -> Iterator[tuple[str, int, memoryview]]:
         try:
-            if not self._summary.chunk_indexes:  # an unchunked file: the mcap package's linear walk
-                for _, channel, message in self._reader.iter_messages(log_time_order=False):
+            if not self._summary.chunks:  # an unchunked file: the mcap package's linear walk
+                for _, channel, message in self._mcap().iter_messages(log_time_order=False):
                     if channel.id in channels:
                         yield channels[channel.id], message.log_time, memoryview(message.data)
                 return
-            for cid, t, data in iter_chunk_messages(self._file, self._summary.chunk_indexes,
-                                                    set(channels)):
+            for cid, t, data in iter_chunk_messages(self._file, self._summary.chunks, set(channels)):
                 yield channels[cid], t, data
         except (ChunkError, McapError, struct.error, RuntimeError) as e:
             raise FormatError(f"{self.path}: corrupt MCAP data ({e})") from None
