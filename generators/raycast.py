@@ -67,9 +67,9 @@ class EmbreeMesh:
 
     def __init__(self, mesh: ObjectMesh):
         self.scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(self.scene, np.ascontiguousarray(mesh.vertices, np.float32),
-                     np.ascontiguousarray(mesh.faces, np.int32))
         tri = mesh.vertices[mesh.faces]
+        # embreex copies element by element; its unindexed path is the cheaper one to fill
+        TriangleMesh(self.scene, np.ascontiguousarray(tri, np.float32))
         n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         self.normals = (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
         self.reflectivity = mesh.reflectivity
