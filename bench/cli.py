@@ -62,6 +62,15 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return run_generate(args)
 
 
+def _preset_names() -> list[str]:
+    try:
+        from skyscan.generators.presets import preset_names
+
+        return preset_names()
+    except Exception:  # the help text must never fail
+        return []
+
+
 def _cmd_perf(args: argparse.Namespace) -> int:
     from .perf import run_perf
 
@@ -77,9 +86,12 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("-v", "--verbose", action="store_true", help="show tracebacks on errors")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    g = sub.add_parser("generate", parents=[common], help="generate a dataset from a preset or YAML")
+    g = sub.add_parser("generate", parents=[common], help="generate a dataset from a preset or YAML",
+                       epilog=f"presets: {', '.join(_preset_names())}")
     g.add_argument("config", metavar="PRESET|CONFIG.yaml")
-    g.add_argument("--out", required=True, type=Path, help="output dataset folder")
+    g.add_argument("--out", type=Path, help="output dataset folder (required unless --print-config)")
+    g.add_argument("--print-config", action="store_true",
+                   help="print the complete resolved config and the plan, write nothing")
     g.add_argument("--seed", type=int, default=None, help="root seed (default: the config's)")
     g.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     g.add_argument("--executor", choices=["local", "ray"], default="local")

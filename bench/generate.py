@@ -6,6 +6,8 @@ import argparse
 import sys
 import time
 
+from skyscan.config import dump_yaml
+from skyscan.errors import ConfigError
 from skyscan.generators.dataset import generate_dataset
 from skyscan.generators.presets import resolve
 
@@ -14,6 +16,13 @@ from .progress import progress
 
 def run_generate(args: argparse.Namespace) -> int:
     cfg, preset = resolve(args.config, seed=args.seed)
+    if args.print_config:
+        print(f"# {preset or args.config}: " + ", ".join(
+            f"{g.name} {g.count} x {g.frames} frame(s) ({g.scenario}, {g.sensor.model})" for g in cfg.groups))
+        print(dump_yaml(cfg), end="")
+        return 0
+    if args.out is None:
+        raise ConfigError("skyscan generate needs --out DIR (or --print-config)")
     mode = "overwrite" if args.overwrite else "resume" if args.resume else "new"
     n = sum(g.count for g in cfg.groups)
     bar = progress(n, f"generate {cfg.name}", enabled=False if args.no_progress else None)

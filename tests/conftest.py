@@ -24,6 +24,7 @@ def make_points(rng: np.random.Generator, n: int) -> Points:
 
 
 def make_frames(seed: int = 0, n_frames: int = 3, n_points: int = 500) -> list[Frame]:
+    """Deterministic hand-made frames. Frozen: tests/golden/v1 was written from them."""
     rng = np.random.default_rng(seed)
     frames = []
     for i in range(n_frames):
@@ -48,7 +49,7 @@ def make_info(sequence_id: str, format_version: str = FORMAT_VERSION) -> Sequenc
                         config_sha256="0" * 64, sensor="hdl64e")
 
 
-def write_dataset(root: Path, n_sequences: int = 2, n_frames: int = 3) -> Path:
+def write_dataset(root: Path, n_sequences: int = 2, n_frames: int = 3, n_points: int = 500) -> Path:
     """A small valid dataset built from :func:`make_frames`."""
     w = DatasetWriter(root, config_sha256="0" * 64)
     ids = []
@@ -56,7 +57,7 @@ def write_dataset(root: Path, n_sequences: int = 2, n_frames: int = 3) -> Path:
         sid = f"seq{k:03d}"
         with SequenceWriter(w.sequence_path(sid), make_info(sid), "handmade: true\n",
                             box_lifetime_ns=150_000_000) as sw:
-            for f in make_frames(seed=k, n_frames=n_frames):
+            for f in make_frames(seed=k, n_frames=n_frames, n_points=n_points):
                 sw.write(f)
         w.add(sw.record)
         ids.append(sid)

@@ -125,3 +125,14 @@ def test_maneuvering_drones_stay_within_their_altitudes():
             pos, yaw, vel = o.trajectory.state(times)
             forward = vel[:, 0] * np.cos(yaw) + vel[:, 1] * np.sin(yaw)
             assert forward.min() >= 0.5 * g.motion.speed_mps[0] - 1e-9
+
+
+def test_printed_config_is_complete_and_resolves_to_itself(tmp_path, capsys):
+    from skyscan.bench.cli import main
+    from skyscan.config import config_sha256
+
+    assert main(["generate", "quick", "--print-config"]) == 0
+    path = tmp_path / "resolved.yaml"
+    path.write_text(capsys.readouterr().out)
+    again, preset = resolve(path)
+    assert preset == "" and config_sha256(again) == config_sha256(resolve("quick")[0])
