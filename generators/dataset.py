@@ -16,8 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from skyscan.config import config_sha256, dump_yaml, to_dict
-from skyscan.errors import NotAvailableError, SkyscanError
-from skyscan.format import DatasetWriter, Manifest, SequenceRecord, SequenceWriter
+from skyscan.errors import DatasetExistsError, NotAvailableError, SkyscanError
+from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecord, SequenceWriter, \
+    load_manifest
 from skyscan.frame import SequenceInfo
 from skyscan.version import FORMAT_VERSION, __version__
 
@@ -92,6 +93,13 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
                                 "issue); use --executor local")
     config_yaml = dump_yaml(cfg)
     digest = config_sha256(cfg)
+    if mode == "resume" and (Path(out) / MANIFEST_NAME).is_file():
+        done = load_manifest(Path(out))  # already complete: resuming is a no-op for the same config
+        if done.config != to_dict(cfg):
+            raise DatasetExistsError(f"{out}: is a complete dataset of another config; use --overwrite")
+        if on_progress:
+            on_progress(len(done.sequences), len(done.sequences))
+        return done
     writer = DatasetWriter(Path(out), digest, mode=mode)  # type: ignore[arg-type]
     planned = plan(cfg)
     seeds = np.random.SeedSequence(cfg.seed).spawn(len(planned))

@@ -120,6 +120,11 @@ def test_resume_after_a_killed_run_gives_the_uninterrupted_dataset(tmp_path: Pat
     assert _shas(out) == _shas(whole)
     assert validate_dataset(out, checksums=True).ok
     assert not any(p.name.endswith(".tmp") for p in (out / "sequences").iterdir())
+    # resuming a complete dataset is a no-op; with another config it is an error
+    assert main(["generate", str(cfg_path), "--out", str(out), "--resume", "--no-progress"]) == 0
+    assert _shas(out) == _shas(whole)
+    assert main(["generate", str(cfg_path), "--seed", "9", "--out", str(out), "--resume",
+                 "--no-progress"]) == 1
 
 
 def test_resume_refuses_another_config(tmp_path: Path, capsys):
