@@ -85,7 +85,7 @@ class EmbreeMesh:
         idx = np.flatnonzero(face >= 0)
         if not len(idx):
             return idx, np.zeros(0, np.float32), np.zeros(0, np.int32)
-        t = self.scene.run(np.ascontiguousarray(origins[idx]), np.ascontiguousarray(directions[idx]),
+        t = self.scene.run(np.take(origins, idx, axis=0), np.take(directions, idx, axis=0),
                            query="DISTANCE")
         return idx, np.asarray(t, np.float32), face[idx]
 
@@ -141,7 +141,7 @@ class SweepGeometry:
 
     def cone(self, centre: np.ndarray, radius: float) -> np.ndarray:
         """Indices of the rays whose direction lies within the cone that meets the sphere
-        (``centre`` in the world, ``radius``), sorted; found per laser from the azimuth grid."""
+        (``centre`` in the world, ``radius``), each once; found per laser from the azimuth grid."""
         rays = self.rays
         c = self.rotation.T @ (np.asarray(centre, float) - self.origin)
         dist = float(np.linalg.norm(c))
@@ -178,7 +178,7 @@ class SweepGeometry:
         idx = ks * L + np.repeat(laser, n)
         if full.any():
             idx = np.concatenate([idx, (np.arange(S)[:, None] * L + lasers[full][None, :]).ravel()])
-        return np.sort(idx)
+        return idx
 
 
 _SWEEPS: dict = {}
@@ -193,7 +193,7 @@ def cast_static(hits: Hits, obj: SceneObject, sweep: SweepGeometry, max_t: float
         return
     # into the local frame: x_local = R^T (x - c) / scale; the ray parameter t is unchanged
     inv = 1.0 / obj.scale
-    d_local = sweep.directions[idx] @ (inv * R).astype(np.float32)  # rows: R^T d / scale
+    d_local = np.take(sweep.directions, idx, axis=0) @ (inv * R).astype(np.float32)  # rows: R^T d / s
     o_local = np.empty_like(d_local)
     o_local[:] = (inv * R.T @ (sweep.origin - c)).astype(np.float32)
     em = embree_mesh(obj.mesh)

@@ -57,9 +57,14 @@ class SceneObject:
         if not self.moving:
             if "pose" not in self._cache:
                 pos, yaw, _ = self.trajectory.state([0.0])
-                self._cache["pose"] = (yaw_matrices(yaw)[0], pos[0])
+                R, c = yaw_matrices(yaw)[0], pos[0]
+                R.setflags(write=False)
+                c.setflags(write=False)
+                self._cache["pose"] = (R, c)
             R, c = self._cache["pose"]
             n = np.size(t)
+            if n == 1:
+                return R[None], c[None]
             return np.broadcast_to(R, (n, 3, 3)), np.broadcast_to(c, (n, 3))
         pos, yaw, _ = self.trajectory.state(t)
         return yaw_matrices(yaw), pos
