@@ -42,7 +42,7 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> d
     need them (after the first scan, which warms the caches of both sides); over a whole dataset
     that cost is spread thinner than over a few hundred scans.
     """
-    from embreex import rtcore_scene
+    from embreex import rtcore, rtcore_scene
     from embreex.mesh_construction import TriangleMesh
 
     from skyscan.config import dump_yaml
@@ -72,18 +72,23 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> d
     pose = mount_pose(group)
     dirs = np.ascontiguousarray(rays.directions @ pose[:3, :3].T.astype(np.float32))
     origins = np.ascontiguousarray(np.broadcast_to(pose[:3, 3].astype(np.float32), dirs.shape))
-    scenes = []
+    # each scene is built (untimed) and then cast at once, as the generator does, so that both
+    # cast against a BVH that is fresh in the cache; the best of `repeat` casts counts
+    device = rtcore.EmbreeDevice()  # one device for all (embreex makes one per scene otherwise)
+    dists = np.full(len(dirs), 121.0, np.float32)
+    t_bare = 0.0
     for seed in seeds:
         objs = build_objects(np.random.default_rng(seed), group, 0.1, np.array([0.0, 0.1]))
-        scene = rtcore_scene.EmbreeScene()
-        v = np.concatenate([o.world_vertices(0.0) for o in objs]).astype(np.float32)
-        offs = np.cumsum([0] + [len(o.mesh.vertices) for o in objs[:-1]])
-        f = np.concatenate([o.mesh.faces + k for o, k in zip(objs, offs)]).astype(np.int32)
-        TriangleMesh(scene, v, f)
-        scenes.append(scene)
-    dists = np.full(len(dirs), 121.0, np.float32)
-    scenes[0].run(origins, dirs, dists=dists.copy(), output=1)
-    t_bare = _best(lambda: [s.run(origins, dirs, dists=dists.copy(), output=1) for s in scenes], repeat)
+        scene = rtcore_scene.EmbreeScene(device)
+        tri = np.concatenate([o.world_vertices(0.0)[o.mesh.faces] for o in objs]).astype(np.float32)
+        TriangleMesh(scene, tri)
+        scene.run(origins[:1], dirs[:1])  # commit: build the BVH outside the timing
+        best = np.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            scene.run(origins, dirs, dists=dists.copy(), output=1)
+            best = min(best, time.perf_counter() - t0)
+        t_bare += best
     n_rays = len(dirs)
     return {
         "preset": preset, "scans": scans, "rays_per_scan": n_rays,

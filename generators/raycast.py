@@ -12,11 +12,12 @@ intersected analytically.
 
 from __future__ import annotations
 
+import os
 import weakref
 from dataclasses import dataclass
 
 import numpy as np
-from embreex import rtcore_scene
+from embreex import rtcore, rtcore_scene
 from embreex.mesh_construction import TriangleMesh
 
 from skyscan.taxonomy import class_by_name
@@ -62,11 +63,30 @@ class Hits:
         self.track_id[i], self.class_id[i] = track, cls
 
 
+_DEVICE: list = []  # this process's one Embree device (embreex makes one per scene otherwise)
+_ORPHANS: list = []  # Embree objects inherited from a parent process, never touched again
+
+
+def embree_device() -> rtcore.EmbreeDevice:
+    if not _DEVICE:
+        _DEVICE.append(rtcore.EmbreeDevice())
+    return _DEVICE[0]
+
+
+def _forget_embree_after_fork() -> None:
+    # a forked worker must not use its parent's Embree device (its threads did not come along)
+    # or the BVHs built on it; keep them referenced, so nothing is freed on the wrong device
+    _ORPHANS.extend(_DEVICE)
+    _ORPHANS.extend(_EMBREE.values())
+    _DEVICE.clear()
+    _EMBREE.clear()
+
+
 class EmbreeMesh:
     """One Embree scene over one object's triangles (local frame), with unit face normals."""
 
     def __init__(self, mesh: ObjectMesh):
-        self.scene = rtcore_scene.EmbreeScene()
+        self.scene = rtcore_scene.EmbreeScene(embree_device())
         tri = mesh.vertices[mesh.faces]
         # embreex copies element by element; its unindexed path is the cheaper one to fill
         TriangleMesh(self.scene, np.ascontiguousarray(tri, np.float32))
@@ -91,6 +111,7 @@ class EmbreeMesh:
 
 
 _EMBREE: "weakref.WeakKeyDictionary[ObjectMesh, EmbreeMesh]" = weakref.WeakKeyDictionary()
+os.register_at_fork(after_in_child=_forget_embree_after_fork)
 
 
 def embree_mesh(mesh: ObjectMesh) -> EmbreeMesh:
