@@ -64,7 +64,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 def _preset_names() -> list[str]:
     try:
-        from skyscan.generators.presets import preset_names
+        from ..generators.presets import preset_names
 
         return preset_names()
     except Exception:  # the help text must never fail

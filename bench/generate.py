@@ -8,8 +8,8 @@ import time
 
 from skyscan.config import dump_yaml
 from skyscan.errors import ConfigError
-from skyscan.generators.dataset import generate_dataset
-from skyscan.generators.presets import resolve
+from ..generators.dataset import generate_dataset
+from ..generators.presets import resolve
 
 from .progress import progress
 

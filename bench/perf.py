@@ -46,11 +46,11 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> d
     from embreex.mesh_construction import TriangleMesh
 
     from skyscan.config import dump_yaml
-    from skyscan.generators.dataset import GENERATOR_NAME, SequenceJob, write_job
-    from skyscan.generators.presets import resolve
-    from skyscan.generators.scenarios import build_objects
-    from skyscan.generators.sensors import sensor_model, sweep_rays
-    from skyscan.generators.sequence import mount_pose
+    from ..generators.dataset import GENERATOR_NAME, SequenceJob, write_job
+    from ..generators.presets import resolve
+    from ..generators.scenarios import build_objects
+    from ..generators.sensors import sensor_model, sweep_rays
+    from ..generators.sequence import mount_pose
     from skyscan.frame import SequenceInfo
 
     cfg, _ = resolve(preset)
@@ -108,8 +108,8 @@ def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
 
     tmp = None
     if dataset is None:
-        from skyscan.generators.dataset import generate_dataset
-        from skyscan.generators.presets import resolve
+        from ..generators.dataset import generate_dataset
+        from ..generators.presets import resolve
 
         tmp = tempfile.TemporaryDirectory()
         dataset = Path(tmp.name) / "quick"

@@ -14,12 +14,12 @@ import argparse
 import numpy as np
 
 from skyscan.config import from_dict
-from skyscan.generators.config import GroupConfig, SceneConfig
-from skyscan.generators.layout import random_drone
-from skyscan.generators.presets import resolve
-from skyscan.generators.scene import SceneObject
-from skyscan.generators.sequence import generate_frames
-from skyscan.generators.trajectories import static
+from ..generators.config import GroupConfig, SceneConfig
+from ..generators.layout import random_drone
+from ..generators.presets import resolve
+from ..generators.scene import SceneObject
+from ..generators.sequence import generate_frames
+from ..generators.trajectories import static
 
 RANGES_M = (5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 120)
 SPANS_M = (0.3, 0.6, 1.2)
