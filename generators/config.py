@@ -7,6 +7,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+#: Added to the tree and drone pool seeds of test sequences when ``disjoint_pools`` is on.
+TEST_POOL_SEED_OFFSET = 1_000_003
+
 SensorName = Literal["hdl64e", "vlp16", "os128", "dome64"]
 Scenario = Literal["static", "linear", "maneuver", "canopy_pass", "crossing", "range_sweep"]
 
@@ -150,13 +153,19 @@ class GroupConfig:
 
 @dataclass(frozen=True)
 class GeneratorConfig:
-    """A whole dataset: its name, root seed, split and groups of sequences."""
+    """A whole dataset: its name, root seed, split and groups of sequences.
+
+    ``disjoint_pools``: the test split draws its trees and drones from pools of their own (seeds
+    offset by :data:`TEST_POOL_SEED_OFFSET`), so that no tree or airframe of a test scene was
+    seen in training.
+    """
 
     name: str = "skyscan"
     dataset_version: str = "1"
     description: str = ""
     seed: int = 0
     train_fraction: float = 0.8
+    disjoint_pools: bool = True
     groups: tuple[GroupConfig, ...] = ()
 
     def __post_init__(self) -> None:

@@ -7,6 +7,7 @@ worker count or on the order in which workers finish.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -22,7 +23,7 @@ from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecor
 from skyscan.frame import SequenceInfo
 from skyscan.version import FORMAT_VERSION, __version__
 
-from .config import GeneratorConfig, GroupConfig
+from .config import TEST_POOL_SEED_OFFSET, GeneratorConfig, GroupConfig
 from .sequence import frame_period_ns, generate_frames
 
 GENERATOR_NAME = "skyscan.generators"
@@ -59,6 +60,14 @@ def splits(cfg: GeneratorConfig) -> dict[str, list[str]]:
         out["train"] += [ids[k] for k in sorted(perm[:n_train])]
         out["test"] += [ids[k] for k in sorted(perm[n_train:])]
     return out
+
+
+def test_pools(group: GroupConfig) -> GroupConfig:
+    """The group with the test split's own tree and drone pools."""
+    scene = dataclasses.replace(group.scene,
+                                tree_pool_seed=group.scene.tree_pool_seed + TEST_POOL_SEED_OFFSET,
+                                drone_pool_seed=group.scene.drone_pool_seed + TEST_POOL_SEED_OFFSET)
+    return dataclasses.replace(group, scene=scene)
 
 
 def write_job(job: SequenceJob) -> SequenceRecord:
@@ -102,11 +111,14 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
         return done
     writer = DatasetWriter(Path(out), digest, mode=mode)  # type: ignore[arg-type]
     planned = plan(cfg)
+    split_of = {sid: name for name, ids in splits(cfg).items() for sid in ids}
     seeds = np.random.SeedSequence(cfg.seed).spawn(len(planned))
     jobs = []
     for (sid, group), seed in zip(planned, seeds):
         if sid in writer.completed:
             continue
+        if cfg.disjoint_pools and split_of.get(sid) == "test":
+            group = test_pools(group)
         info = SequenceInfo(sequence_id=sid, format_version=FORMAT_VERSION, skyscan_version=__version__,
                             generator=GENERATOR_NAME, preset=preset, seed=int(seed.generate_state(1)[0]),
                             config_sha256=digest, sensor=group.sensor.model)

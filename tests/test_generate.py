@@ -159,3 +159,24 @@ def test_impossible_layout_is_one_clear_cli_error(tmp_path: Path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "sequence scene-0000" in err[0] and "cannot place object" in err[0]
     assert not validate_dataset(out).ok
+
+
+def test_test_split_shares_no_tree_or_airframe_with_training():
+    from skyscan.generators.dataset import plan, splits, test_pools
+    from skyscan.generators.layout import random_drone, random_tree_mesh
+
+    cfg, _ = resolve("paper")
+    g = cfg.groups[0]
+    assert cfg.disjoint_pools and len(splits(cfg)["test"]) == 200 and len(plan(cfg)) == 1000
+    rng = np.random.default_rng(0)
+    train_scene, test_scene = g.scene, test_pools(g).scene
+
+    def vertices(mesh):
+        return mesh.vertices.round(9).tobytes()
+
+    train = {vertices(random_tree_mesh(rng, train_scene)) for _ in range(400)}
+    test = {vertices(random_tree_mesh(rng, test_scene)) for _ in range(400)}
+    assert len(train) > 50 and len(test) > 50 and train.isdisjoint(test)
+    train = {vertices(random_drone(rng, train_scene).mesh) for _ in range(400)}
+    test = {vertices(random_drone(rng, test_scene).mesh) for _ in range(400)}
+    assert train.isdisjoint(test)
