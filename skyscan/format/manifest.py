@@ -83,6 +83,8 @@ def load_manifest(root: Path) -> Manifest:
     """Read and check ``root/dataset.yaml``; a :class:`ManifestError` names what is wrong."""
     root = Path(root)
     path = root / MANIFEST_NAME
+    if root.is_file():
+        raise ManifestError(f"{root}: is a file; give the dataset folder that holds {MANIFEST_NAME}")
     if not root.is_dir():
         raise ManifestError(f"{root}: no such dataset folder")
     if not path.is_file():
