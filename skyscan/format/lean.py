@@ -18,38 +18,55 @@ from typing import BinaryIO
 import lz4.frame
 import zstandard
 
-_OPCODE_CHUNK = 0x06
-_OPCODE_MESSAGE = 0x05
+MAGIC = b"\x89MCAP0\r\n"
+
+_OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x02, 0x03, 0x04, 0x05, 0x06
+_OP_CHUNK_INDEX, _OP_STATISTICS, _OP_METADATA, _OP_METADATA_INDEX = 0x08, 0x0B, 0x0C, 0x0D
 _RECORD = struct.Struct("<BQ")  # opcode, content length
 _CHUNK = struct.Struct("<QQQII")  # start time, end time, uncompressed size, crc, compression length
-_U64 = struct.Struct("<Q")
 _MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_FOOTER = struct.Struct("<QQI")  # summary start, summary offset start, summary crc
+_COUNT = struct.Struct("<HQ")  # channel id, message count
+_U16 = struct.Struct("<H")
+_U32 = struct.Struct("<I")
+_U64 = struct.Struct("<Q")
 
 _zstd = zstandard.ZstdDecompressor()
 
 
 class ChunkError(ValueError):
-    """A chunk that does not parse; the caller names the file."""
+    """A record that does not parse; the caller names the file."""
+
+
+def _string(buf: bytes, pos: int) -> tuple[str, int]:
+    """The length-prefixed UTF-8 string at ``pos``, and the position after it."""
+    (n,) = _U32.unpack_from(buf, pos)
+    return buf[pos + 4:pos + 4 + n].decode(), pos + 4 + n
+
+
+def _record(f: BinaryIO, offset: int, length: int, opcode: int, what: str) -> bytes:
+    """The whole record (opcode, length, content) at ``offset``, checked to be an ``opcode`` one."""
+    f.seek(offset)
+    raw = f.read(length)
+    if len(raw) != length:
+        raise ChunkError(f"{what} record at byte {offset} is cut short")
+    if _RECORD.unpack_from(raw, 0)[0] != opcode:
+        raise ChunkError(f"no {what} record at byte {offset}")
+    return raw
 
 
 def iter_chunk_messages(f: BinaryIO, chunks: list[tuple[int, int]],
                         channels: set[int] | None = None) -> Iterator[tuple[int, int, memoryview]]:
-    """(channel id, log time, data) of every message in file order.
+    """(channel id, log time, data) of every message, in the order of ``chunks``.
 
     Parameters
     ----------
     f : binary file, seekable
-    chunks : (offset, length) of each chunk record, from the summary's chunk indexes
+    chunks : (offset, length) of each chunk record in file order (:attr:`LeanSummary.chunks`)
     channels : only messages on these channel ids (all if None)
     """
-    for start, length in sorted(chunks):
-        f.seek(start)
-        raw = f.read(length)
-        if len(raw) != length:
-            raise ChunkError(f"chunk at byte {start} is cut short")
-        opcode, _ = _RECORD.unpack_from(raw, 0)
-        if opcode != _OPCODE_CHUNK:
-            raise ChunkError(f"no chunk record at byte {start}")
+    for start, length in chunks:
+        raw = _record(f, start, length, _OP_CHUNK, "chunk")
         _, _, size, _, clen = _CHUNK.unpack_from(raw, _RECORD.size)
         pos = _RECORD.size + _CHUNK.size
         compression = raw[pos:pos + clen].decode()
@@ -73,53 +90,25 @@ def iter_chunk_messages(f: BinaryIO, chunks: list[tuple[int, int]],
         while pos < end:
             op, length = _RECORD.unpack_from(data, pos)
             pos += _RECORD.size
-            if op == _OPCODE_MESSAGE:
+            if op == _OP_MESSAGE:
                 cid, _, log_time, _ = _MESSAGE.unpack_from(data, pos)
                 if channels is None or cid in channels:
                     yield cid, log_time, view[pos + _MESSAGE.size:pos + length]
             pos += length
 
 
-_OPCODE_METADATA = 0x0C
-_U32 = struct.Struct("<I")
-
-
 def read_metadata(f: BinaryIO, offset: int, length: int) -> tuple[str, dict[str, str]]:
     """(name, map) of the Metadata record at ``offset`` (from the summary's metadata index)."""
-    f.seek(offset)
-    raw = f.read(length)
-    if len(raw) != length:
-        raise ChunkError(f"metadata record at byte {offset} is cut short")
-    opcode, _ = _RECORD.unpack_from(raw, 0)
-    if opcode != _OPCODE_METADATA:
-        raise ChunkError(f"no metadata record at byte {offset}")
-    pos = _RECORD.size
-
-    def string() -> str:
-        nonlocal pos
-        (n,) = _U32.unpack_from(raw, pos)
-        pos += 4
-        s = raw[pos:pos + n].decode()
-        pos += n
-        return s
-
-    name = string()
+    raw = _record(f, offset, length, _OP_METADATA, "metadata")
+    name, pos = _string(raw, _RECORD.size)
     (map_len,) = _U32.unpack_from(raw, pos)
     pos += 4
     stop = pos + map_len
     out = {}
     while pos < stop:
-        k = string()
-        out[k] = string()
+        key, pos = _string(raw, pos)
+        out[key], pos = _string(raw, pos)
     return name, out
-
-
-_OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL = 0x02, 0x03, 0x04
-_OP_CHUNK_INDEX, _OP_STATISTICS, _OP_METADATA_INDEX = 0x08, 0x0B, 0x0D
-_MAGIC = b"\x89MCAP0\r\n"
-_FOOTER = struct.Struct("<QQI")  # summary start, summary offset start, summary crc
-_U16 = struct.Struct("<H")
-_COUNT = struct.Struct("<HQ")
 
 
 @dataclass
@@ -149,12 +138,12 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
     """
     f.seek(0, 2)
     size = f.tell()
-    tail_len = _RECORD.size + _FOOTER.size + len(_MAGIC)
-    if size < tail_len + len(_MAGIC):
+    tail_len = _RECORD.size + _FOOTER.size + len(MAGIC)
+    if size < tail_len + len(MAGIC):
         raise ChunkError("file too short for an MCAP footer")
     f.seek(size - tail_len)
     tail = f.read(tail_len)
-    if tail[-len(_MAGIC):] != _MAGIC:
+    if tail[-len(MAGIC):] != MAGIC:
         raise ChunkError("no closing MCAP magic")
     opcode, _ = _RECORD.unpack_from(tail, 0)
     if opcode != _OP_FOOTER:
@@ -167,23 +156,18 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
     buf = f.read(end - summary_start)
     out = LeanSummary()
     pos = 0
-
-    def string(p: int) -> tuple[str, int]:
-        (n,) = _U32.unpack_from(buf, p)
-        return buf[p + 4:p + 4 + n].decode(), p + 4 + n
-
     while pos < len(buf):
         op, length = _RECORD.unpack_from(buf, pos)
         p = pos + _RECORD.size
         nxt = p + length
         if op == _OP_SCHEMA:
             (sid,) = _U16.unpack_from(buf, p)
-            name, p = string(p + 2)
-            encoding, p = string(p)
+            name, p = _string(buf, p + 2)
+            encoding, p = _string(buf, p)
             out.schemas[sid] = (name, encoding)
         elif op == _OP_CHANNEL:
             cid, sid = struct.unpack_from("<HH", buf, p)
-            topic, p = string(p + 4)
+            topic, p = _string(buf, p + 4)
             out.channels[cid] = (topic, sid)
         elif op == _OP_STATISTICS:
             p += 8 + 2 + 4 * 4 + 8 + 8  # counts and times before the per-channel map
@@ -197,7 +181,7 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
             out.chunks.append((offset, clen))
         elif op == _OP_METADATA_INDEX:
             offset, mlen = struct.unpack_from("<QQ", buf, p)
-            name, _ = string(p + 16)
+            name, _ = _string(buf, p + 16)
             out.metadata[name] = (offset, mlen)
         pos = nxt
     if pos != len(buf):

@@ -14,7 +14,7 @@ from ..errors import ChecksumError, FormatError, ManifestError, MissingTopicErro
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
 from .atomic import sha256_file
-from .lean import ChunkError, LeanSummary, iter_chunk_messages, read_metadata, read_summary
+from .lean import MAGIC, ChunkError, LeanSummary, iter_chunk_messages, read_metadata, read_summary
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest
 from .topics import (
     CONFIG_ATTACHMENT,
@@ -25,7 +25,6 @@ from .topics import (
     TF_TOPIC,
 )
 
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 _FRAME_TOPICS = (TF_TOPIC, POINTS_TOPIC, OBJECTS_TOPIC)
 
 
@@ -35,14 +34,14 @@ def check_container(path: Path) -> None:
     try:
         size = path.stat().st_size
         with open(path, "rb") as f:
-            head = f.read(len(MCAP_MAGIC))
-            f.seek(max(0, size - len(MCAP_MAGIC)))
-            tail = f.read(len(MCAP_MAGIC))
+            head = f.read(len(MAGIC))
+            f.seek(max(0, size - len(MAGIC)))
+            tail = f.read(len(MAGIC))
     except FileNotFoundError:
         raise FormatError(f"{path}: no such file") from None
-    if head != MCAP_MAGIC:
+    if head != MAGIC:
         raise NotMcapError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
-    if size < 2 * len(MCAP_MAGIC) or tail != MCAP_MAGIC:
+    if size < 2 * len(MAGIC) or tail != MAGIC:
         raise TruncatedFileError(f"{path}: truncated MCAP file ({size} bytes, no closing magic); "
                                  "it was cut short while being written or copied")
 
@@ -70,7 +69,7 @@ class SequenceReader:
         except FileNotFoundError:
             raise FormatError(f"{self.path}: no such file") from None
         try:
-            if self._file.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+            if self._file.read(len(MAGIC)) != MAGIC:
                 raise NotMcapError(f"{self.path}: not an MCAP file (it does not start with the MCAP magic)")
             summary = read_summary(self._file)
             if summary is None or not summary.chunks:
