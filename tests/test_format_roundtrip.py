@@ -171,9 +171,9 @@ def test_files_rewritten_by_other_tools_still_read(tmp_path: Path, dataset: Path
         summary = reader.get_summary()
         w = Writer(out, compression=CompressionType[compression.upper()], use_chunking=chunked)
         w.start()
-        for sid, schema in summary.schemas.items():
+        for schema in summary.schemas.values():
             w.register_schema(schema.name, schema.encoding, schema.data)
-        for cid, ch in summary.channels.items():
+        for ch in summary.channels.values():
             w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
         for _, ch, m in reader.iter_messages():
             w.add_message(ch.id, m.log_time, m.data, m.publish_time)
