@@ -7,6 +7,7 @@ from functools import lru_cache
 import numpy as np
 
 from skyscan.errors import LayoutError
+from skyscan.taxonomy import DRONE_ID
 
 from . import meshes
 from .config import SceneConfig
@@ -85,11 +86,12 @@ def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
     for i, (mesh, scale) in enumerate(bodies):
         lo, hi = scale * mesh.bounds
         reach = float(np.hypot(np.abs([lo[0], hi[0]]).max(), np.abs([lo[1], hi[1]]).max()))
-        is_drone = mesh.kind in ("quadcopter", "hexacopter")
+        if reach >= half:
+            raise LayoutError(f"object {i + 1} ({mesh.kind}, {2 * reach:.1f} m wide) does not fit in a "
+                              f"{cfg.field_size_m:g} m field")
+        is_drone = mesh.class_id == DRONE_ID
         for _ in range(cfg.max_tries):
-            xy = rng.uniform(-half + reach, half - reach, 2) if half > reach else None
-            if xy is None:
-                break
+            xy = rng.uniform(-half + reach, half - reach, 2)
             if np.hypot(*xy) < cfg.sensor_clearance_m + reach:
                 continue
             z = float(rng.uniform(*cfg.drone_altitude_m)) if is_drone else 0.0
@@ -105,7 +107,4 @@ def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
                 f"cannot place object {i + 1} of {len(bodies)} ({mesh.kind}, {2 * reach:.1f} m wide) "
                 f"in a {cfg.field_size_m:g} m field after {cfg.max_tries} tries: {len(taken)} objects "
                 f"already fill it; lower the object counts or enlarge scene.field_size_m")
-        if xy is None:
-            raise LayoutError(f"object {i + 1} ({mesh.kind}, {2 * reach:.1f} m wide) does not fit in a "
-                              f"{cfg.field_size_m:g} m field")
     return placed

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import GroupConfig, MotionConfig, SceneConfig
+from .config import GroupConfig, MotionConfig
 from .layout import object_meshes, place, random_drone, random_tree_mesh
 from .scene import SceneObject
 from .trajectories import Segment, Trajectory, linear, static
@@ -135,5 +135,3 @@ def build_objects(rng: np.random.Generator, group: GroupConfig, duration_s: floa
                       sweep_times=frame_times_s)
     return objs
 
-
-__all__ = ["SceneConfig", "build_objects", "scenario_objects"]
