@@ -35,3 +35,11 @@ def sha256_file(path: Path, block: int = 1 << 20) -> str:
         while chunk := f.read(block):
             h.update(chunk)
     return h.hexdigest()
+
+
+def checksum_problem(path: Path, expected: str) -> str | None:
+    """None if ``path`` hashes to ``expected``, else the one-line problem naming the file."""
+    got = sha256_file(path)
+    if got == expected:
+        return None
+    return f"{path}: sha256 {got[:16]}… does not match the manifest's {expected[:16]}…"

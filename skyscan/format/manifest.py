@@ -16,6 +16,11 @@ MANIFEST_NAME = "dataset.yaml"
 SEQUENCES_DIR = "sequences"
 
 
+def missing_sequence(root: Path, file: str) -> str:
+    """The problem of a manifest entry whose file is not there."""
+    return f"{Path(root) / MANIFEST_NAME}: names {SEQUENCES_DIR}/{file}, which does not exist"
+
+
 def check_format_version(found: str, where: str) -> None:
     """Accept ``found`` if it has this reader's major version; else one clear error naming both."""
     try:

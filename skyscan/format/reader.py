@@ -13,9 +13,9 @@ from ..errors import ChecksumError, FormatError, ManifestError, MissingTopicErro
     TruncatedFileError
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
-from .atomic import sha256_file
+from .atomic import checksum_problem
 from .lean import MAGIC, ChunkError, LeanSummary, iter_chunk_messages, read_metadata, read_summary
-from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest
+from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest, missing_sequence
 from .topics import (
     CONFIG_ATTACHMENT,
     METADATA_NAME,
@@ -207,8 +207,7 @@ class Dataset:
     def open(self, sequence_id: str) -> SequenceReader:
         path = self.path_of(sequence_id)
         if not path.is_file():
-            raise ManifestError(f"{self.root / 'dataset.yaml'}: names {path.relative_to(self.root)}, "
-                                "which does not exist")
+            raise ManifestError(missing_sequence(self.root, path.name))
         return SequenceReader(path)
 
     def frames(self, sequence_id: str) -> Iterator[Frame]:
@@ -226,12 +225,10 @@ class Dataset:
         for s in self.manifest.sequences:
             path = self.root / SEQUENCES_DIR / s.file
             if not path.is_file():
-                raise ManifestError(f"{self.root / 'dataset.yaml'}: names {SEQUENCES_DIR}/{s.file}, "
-                                    "which does not exist")
-            got = sha256_file(path)
-            if got != s.sha256:
-                raise ChecksumError(f"{path}: sha256 {got[:16]}… does not match the manifest's "
-                                    f"{s.sha256[:16]}…")
+                raise ManifestError(missing_sequence(self.root, s.file))
+            problem = checksum_problem(path, s.sha256)
+            if problem:
+                raise ChecksumError(problem)
 
 
 def open_dataset(root: Path) -> Dataset:

@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import FormatError
-from .atomic import sha256_file
-from .manifest import MANIFEST_NAME, SEQUENCES_DIR, load_manifest
+from .atomic import checksum_problem
+from .manifest import SEQUENCES_DIR, load_manifest, missing_sequence
 
 
 @dataclass
@@ -42,8 +42,7 @@ def validate_dataset(root: Path, checksums: bool = False) -> ValidationReport:
         path = seq_dir / rec.file
         listed.add(rec.file)
         if not path.is_file():
-            report.problems.append(f"{root / MANIFEST_NAME}: names {SEQUENCES_DIR}/{rec.file}, "
-                                   "which does not exist")
+            report.problems.append(missing_sequence(root, rec.file))
             continue
         try:
             with SequenceReader(path) as r:
@@ -61,10 +60,9 @@ def validate_dataset(root: Path, checksums: bool = False) -> ValidationReport:
             report.problems.append(str(e))
             continue
         if checksums:
-            got = sha256_file(path)
-            if got != rec.sha256:
-                report.problems.append(f"{path}: sha256 {got[:16]}… does not match the manifest's "
-                                       f"{rec.sha256[:16]}…")
+            problem = checksum_problem(path, rec.sha256)
+            if problem:
+                report.problems.append(problem)
         report.sequences += 1
     if seq_dir.is_dir():
         for extra in sorted(p.name for p in seq_dir.iterdir()):
