@@ -52,6 +52,7 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> d
     from ..generators.sensors import sensor_model, sweep_rays
     from ..generators.sequence import mount_pose
     from skyscan.frame import SequenceInfo
+    from skyscan.version import FORMAT_VERSION
 
     cfg, _ = resolve(preset)
     group = cfg.groups[0]
@@ -60,7 +61,7 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> d
     rays = sweep_rays(sensor_model(group.sensor.model), group.sensor.rotation_hz)
     with tempfile.TemporaryDirectory() as tmp:
         jobs = [SequenceJob(f"s{i:05d}", group, seed, Path(tmp) / f"s{i:05d}.mcap",
-                            SequenceInfo(f"s{i:05d}", "1.0.0", "perf", GENERATOR_NAME, preset, i, "-",
+                            SequenceInfo(f"s{i:05d}", FORMAT_VERSION, "perf", GENERATOR_NAME, preset, i, "-",
                                          group.sensor.model), config_yaml)
                 for i, seed in enumerate(seeds)]
         write_job(jobs[0])  # warm the per-sensor caches (ray directions, mesh templates)

@@ -64,8 +64,7 @@ class ObjectMesh:
 class _Builder:
     """Collects transformed parts into one mesh."""
 
-    def __init__(self, rng: np.random.Generator):
-        self.rng = rng
+    def __init__(self) -> None:
         self.v: list[np.ndarray] = []
         self.f: list[np.ndarray] = []
         self.r: list[np.ndarray] = []
@@ -132,7 +131,7 @@ def tree(rng: np.random.Generator, height_m: float, canopy_radius_m: float,
     orientation) gather in clusters, so that a beam sees through the gaps, most at the edge where
     clusters thin out.
     """
-    b = _Builder(rng)
+    b = _Builder()
     canopy_h = 0.55 * height_m
     canopy_base = height_m - canopy_h
     centre = np.array([0.0, 0.0, canopy_base + canopy_h / 2])
@@ -176,7 +175,7 @@ PRIMITIVE_KINDS = ("cube", "cylinder", "prism", "pyramid", "torus", "sphere")
 
 def primitive(rng: np.random.Generator, kind: str, size_m: float) -> ObjectMesh:
     """A primitive standing on the ground, its largest extent about ``size_m``."""
-    b = _Builder(rng)
+    b = _Builder()
     r = _uniform(rng, REFLECTIVITY["primitive"])
     aspect = rng.uniform(0.5, 1.0, 3)
     if kind == "cube":
@@ -210,7 +209,7 @@ def drone(rng: np.random.Generator, span_m: float, rotors: int = 4) -> ObjectMes
 
     ``span_m`` is the overall width, tip of one propeller to the tip of the opposite one.
     """
-    b = _Builder(rng)
+    b = _Builder()
     r = _uniform(rng, REFLECTIVITY["drone"])
     prop_r = span_m * (0.22 if rotors == 4 else 0.17)
     arm_len = span_m / 2 - prop_r

@@ -13,10 +13,13 @@ import csv
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
+from typing import get_args
 
 import numpy as np
 
 from skyscan.errors import ConfigError
+
+from .config import SensorName
 
 
 @dataclass(frozen=True)
@@ -96,7 +99,7 @@ def sensor_model(name: str) -> SensorModel:
     raise ConfigError(f"unknown sensor model {name!r}; known: {', '.join(SENSOR_MODELS)}")
 
 
-SENSOR_MODELS = ("hdl64e", "vlp16", "os128", "dome64")
+SENSOR_MODELS: tuple[str, ...] = get_args(SensorName)
 
 
 @dataclass(frozen=True, eq=False)

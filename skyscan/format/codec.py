@@ -29,6 +29,7 @@ from ..taxonomy import class_by_id
 from .topics import POINT_DTYPE, POINT_LAYOUT, POINT_STRIDE, SENSOR_FRAME, WORLD_FRAME
 
 _FIELDS = [PackedElementField(name=n, offset=o, type=t) for n, _, o, t in POINT_LAYOUT]
+_LAYOUT = [(n, o, t) for n, _, o, t in POINT_LAYOUT]
 
 
 def _timestamp(ns: int) -> Timestamp:
@@ -66,9 +67,8 @@ def decode_points(data: bytes) -> Points:
     if msg.point_stride != POINT_STRIDE:
         raise ValueError(f"point_stride is {msg.point_stride}, format v1 has {POINT_STRIDE}")
     got = [(f.name, f.offset, f.type) for f in msg.fields]
-    want = [(n, o, t) for n, _, o, t in POINT_LAYOUT]
-    if got != want:
-        raise ValueError(f"point fields are {got}, format v1 has {want}")
+    if got != _LAYOUT:
+        raise ValueError(f"point fields are {got}, format v1 has {_LAYOUT}")
     packed = np.frombuffer(msg.data, dtype=POINT_DTYPE)
     return Points(**{name: np.ascontiguousarray(packed[name]) for name in POINT_DTYPE.names})
 
