@@ -5,7 +5,8 @@
     against a bare Embree cast of the same rays against the same scenes, both on one core.
 ``io``
     Frames and MB per second reading a dataset through skyscan against raw ``mcap`` iteration of
-    the same files, plus file size per frame.
+    the same files with the ``mcap`` reader's CRC checks on (skyscan checks every chunk's CRC too),
+    plus file size per frame.
 """
 
 from __future__ import annotations
@@ -102,7 +103,7 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> d
 
 
 def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
-    """Reading through skyscan vs raw mcap iteration of the same files."""
+    """Reading through skyscan vs raw mcap iteration of the same files, both checking chunk CRCs."""
     from mcap.reader import make_reader
 
     from skyscan.format import Dataset
@@ -125,7 +126,7 @@ def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
         n = 0
         for p in paths:
             with open(p, "rb") as f:
-                for _, _, m in make_reader(f).iter_messages():
+                for _, _, m in make_reader(f, validate_crcs=True).iter_messages():
                     n += len(m.data)
         return n
 
@@ -167,7 +168,7 @@ def run_perf(args: argparse.Namespace) -> int:
                "  cold = the first pass, which also builds the tree and drone pools)", res)
     elif args.what == "io":
         res = perf_io(args.dataset, repeat=args.repeat)
-        _print("perf io (ratio = skyscan rate / raw mcap rate, target >= 0.8)", res)
+        _print("perf io (ratio = skyscan rate / raw mcap rate, both checking CRCs; target >= 0.9)", res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet: it lands with the "
                                 "methods issue")

@@ -35,6 +35,14 @@ class MissingTopicError(FormatError):
     """A sequence file lacks a topic the format requires."""
 
 
+class SchemaError(FormatError):
+    """A required topic carries another schema, schema encoding or message encoding than format v1."""
+
+
+class CorruptFileError(FormatError):
+    """A chunk's or the summary's CRC does not match its bytes: they changed after writing."""
+
+
 class ManifestError(FormatError):
     """``dataset.yaml`` is missing, unreadable, or disagrees with the files beside it."""
 
@@ -53,6 +61,11 @@ class LayoutError(SkyscanError):
 
 class DatasetExistsError(SkyscanError):
     """An output folder is not empty and neither overwrite nor resume was asked for."""
+
+
+class OutputError(SkyscanError):
+    """An output path cannot be written: a file where a folder should be, permissions, a read-only
+    or full file system."""
 
 
 class NotAvailableError(SkyscanError):

@@ -17,10 +17,9 @@ from typing import Literal
 from ..errors import DatasetExistsError, ManifestError
 from ..version import FORMAT_VERSION, __version__
 from .atomic import sha256_file
-from .manifest import MANIFEST_NAME, SEQUENCES_DIR, Manifest, save_manifest
-from .writer import SequenceRecord
+from .folder import JOURNAL_NAME, MANIFEST_NAME, SEQUENCES_DIR
+from .manifest import Manifest, SequenceRecord, save_manifest
 
-JOURNAL_NAME = ".skyscan-journal.jsonl"
 
 Mode = Literal["new", "overwrite", "resume"]
 

@@ -6,11 +6,16 @@ read too). Unpacking the summary's channel, statistics, chunk-index and metadata
 the chunks' message records with :mod:`struct` reads a dataset several times faster than the
 general record reader of the ``mcap`` package, which remains the reference in the tests and does
 everything else (attachments, unchunked files, files this parser does not understand).
+
+It keeps the guarantees of the reader it replaces: every chunk's CRC (zlib.crc32 of its uncompressed
+records) and the summary's CRC are checked on every read, where the writer recorded one (a CRC of 0
+means none was written, as the MCAP specification says).
 """
 
 from __future__ import annotations
 
 import struct
+import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import BinaryIO
@@ -38,6 +43,10 @@ class ChunkError(ValueError):
     """A record that does not parse; the caller names the file."""
 
 
+class CrcError(ChunkError):
+    """Bytes whose CRC differs from the one recorded when they were written."""
+
+
 def _string(buf: bytes, pos: int) -> tuple[str, int]:
     """The length-prefixed UTF-8 string at ``pos``, and the position after it."""
     (n,) = _U32.unpack_from(buf, pos)
@@ -59,32 +68,17 @@ def iter_chunk_messages(f: BinaryIO, chunks: list[tuple[int, int]],
                         channels: set[int] | None = None) -> Iterator[tuple[int, int, memoryview]]:
     """(channel id, log time, data) of every message, in the order of ``chunks``.
 
+    Each chunk's CRC is checked before any of its messages is yielded; a mismatch raises
+    :class:`CrcError` naming the chunk (its index in file order and its byte offset).
+
     Parameters
     ----------
     f : binary file, seekable
     chunks : (offset, length) of each chunk record in file order (:attr:`LeanSummary.chunks`)
     channels : only messages on these channel ids (all if None)
     """
-    for start, length in chunks:
-        raw = _record(f, start, length, _OP_CHUNK, "chunk")
-        _, _, size, _, clen = _CHUNK.unpack_from(raw, _RECORD.size)
-        pos = _RECORD.size + _CHUNK.size
-        compression = raw[pos:pos + clen].decode()
-        pos += clen
-        (dlen,) = _U64.unpack_from(raw, pos)
-        pos += 8
-        body = memoryview(raw)[pos:pos + dlen]
-        if compression == "zstd":
-            try:
-                data = _zstd.decompress(body, max_output_size=size)
-            except zstandard.ZstdError as e:
-                raise ChunkError(f"chunk at byte {start}: {e}") from None
-        elif compression == "lz4":
-            data = lz4.frame.decompress(body)
-        elif compression == "":
-            data = bytes(body)
-        else:
-            raise ChunkError(f"chunk compression {compression!r} is not supported (zstd, lz4, none)")
+    for k, (start, length) in enumerate(chunks):
+        data = _chunk_records(f, start, length, f"chunk {k + 1} of {len(chunks)} (at byte {start})")
         view = memoryview(data)
         pos, end = 0, len(data)
         while pos < end:
@@ -95,6 +89,37 @@ def iter_chunk_messages(f: BinaryIO, chunks: list[tuple[int, int]],
                 if channels is None or cid in channels:
                     yield cid, log_time, view[pos + _MESSAGE.size:pos + length]
             pos += length
+
+
+def _chunk_records(f: BinaryIO, start: int, length: int, what: str) -> bytes:
+    """The uncompressed records of the chunk record at ``start``, their size and CRC checked."""
+    raw = _record(f, start, length, _OP_CHUNK, "chunk")
+    _, _, size, crc, clen = _CHUNK.unpack_from(raw, _RECORD.size)
+    pos = _RECORD.size + _CHUNK.size
+    compression = raw[pos:pos + clen].decode()
+    pos += clen
+    (dlen,) = _U64.unpack_from(raw, pos)
+    pos += 8
+    body = memoryview(raw)[pos:pos + dlen]
+    if compression == "zstd":
+        try:
+            data = _zstd.decompress(body, max_output_size=size)
+        except zstandard.ZstdError as e:
+            raise ChunkError(f"{what}: {e}") from None
+    elif compression == "lz4":
+        data = lz4.frame.decompress(body)
+    elif compression == "":
+        data = bytes(body)
+    else:
+        raise ChunkError(f"{what}: compression {compression!r} is not supported (zstd, lz4, none)")
+    if len(data) != size:
+        raise ChunkError(f"{what}: {len(data)} bytes uncompressed, its header says {size}")
+    if crc != 0:
+        got = zlib.crc32(data)
+        if got != crc:
+            raise CrcError(f"{what}: CRC mismatch (recorded {crc:08x}, computed {got:08x}); the "
+                           "file's bytes changed after it was written")
+    return data
 
 
 def read_metadata(f: BinaryIO, offset: int, length: int) -> tuple[str, dict[str, str]]:
@@ -119,6 +144,7 @@ class LeanSummary:
     ----------
     schemas : dict of schema id to (name, encoding)
     channels : dict of channel id to (topic, schema id)
+    message_encodings : dict of channel id to message encoding
     message_counts : dict of channel id to message count
     chunks : list of (chunk record offset, chunk record length), in file order
     metadata : dict of metadata name to (record offset, record length)
@@ -126,6 +152,7 @@ class LeanSummary:
 
     schemas: dict[int, tuple[str, str]] = field(default_factory=dict)
     channels: dict[int, tuple[str, int]] = field(default_factory=dict)
+    message_encodings: dict[int, str] = field(default_factory=dict)
     message_counts: dict[int, int] = field(default_factory=dict)
     chunks: list[tuple[int, int]] = field(default_factory=list)
     metadata: dict[str, tuple[int, int]] = field(default_factory=dict)
@@ -134,7 +161,8 @@ class LeanSummary:
 def read_summary(f: BinaryIO) -> LeanSummary | None:
     """Parse the summary section through the footer; None if the file has no summary.
 
-    Raises :class:`ChunkError` (or :class:`struct.error`) on a malformed one.
+    Raises :class:`CrcError` if the footer records a summary CRC that the bytes do not match, and
+    :class:`ChunkError` (or :class:`struct.error`) on a malformed summary.
     """
     f.seek(0, 2)
     size = f.tell()
@@ -148,12 +176,22 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
     opcode, _ = _RECORD.unpack_from(tail, 0)
     if opcode != _OP_FOOTER:
         raise ChunkError("no footer record before the closing magic")
-    summary_start, offsets_start, _ = _FOOTER.unpack_from(tail, _RECORD.size)
+    summary_start, offsets_start, crc = _FOOTER.unpack_from(tail, _RECORD.size)
     if summary_start == 0:
         return None
-    end = (offsets_start or (size - tail_len))
+    footer_start = size - tail_len
+    if not 0 < summary_start <= footer_start or not (offsets_start == 0
+                                                     or summary_start <= offsets_start <= footer_start):
+        raise ChunkError("footer points outside the file")
     f.seek(summary_start)
-    buf = f.read(end - summary_start)
+    whole = f.read(footer_start - summary_start)
+    if crc != 0:
+        # the CRC covers the summary section (with its offsets) and the footer up to the CRC itself
+        got = zlib.crc32(tail[:_RECORD.size + 16], zlib.crc32(whole))
+        if got != crc:
+            raise CrcError(f"summary section: CRC mismatch (recorded {crc:08x}, computed {got:08x}); "
+                           "the file's bytes changed after it was written")
+    buf = whole[:(offsets_start or footer_start) - summary_start]
     out = LeanSummary()
     pos = 0
     while pos < len(buf):
@@ -169,6 +207,7 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
             cid, sid = struct.unpack_from("<HH", buf, p)
             topic, p = _string(buf, p + 4)
             out.channels[cid] = (topic, sid)
+            out.message_encodings[cid], p = _string(buf, p)
         elif op == _OP_STATISTICS:
             p += 8 + 2 + 4 * 4 + 8 + 8  # counts and times before the per-channel map
             (map_len,) = _U32.unpack_from(buf, p)

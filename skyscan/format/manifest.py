@@ -2,18 +2,43 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePosixPath
+from typing import Any
 
 import yaml
 
 from ..errors import FormatVersionError, ManifestError
 from ..version import FORMAT_VERSION, major
 from .atomic import write_text
-from .writer import SequenceRecord
+from .folder import MANIFEST_NAME, SEQUENCES_DIR, missing_manifest
 
-MANIFEST_NAME = "dataset.yaml"
-SEQUENCES_DIR = "sequences"
+# libyaml where PyYAML was built with it: a 100 000-sequence manifest loads ~6x faster
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_Dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+
+
+@dataclass(frozen=True)
+class SequenceRecord:
+    """What the manifest keeps of one written sequence file.
+
+    Attributes
+    ----------
+    id : str
+    file : str
+        Path of the file relative to ``sequences/`` (inside it: never absolute, no ``..``).
+    frames, points : int
+    sha256 : str
+        Hex digest of the file's bytes.
+    """
+
+    id: str
+    file: str
+    frames: int
+    points: int
+    sha256: str
 
 
 def missing_sequence(root: Path, file: str) -> str:
@@ -69,7 +94,7 @@ class Manifest:
     def to_yaml(self) -> str:
         doc = asdict(self)
         doc["sequences"] = [asdict(s) for s in self.sequences]
-        return yaml.safe_dump(doc, sort_keys=False)
+        return yaml.dump(doc, Dumper=_Dumper, sort_keys=False)
 
 
 _REQUIRED = ("name", "dataset_version", "format_version", "skyscan_version", "seed", "preset",
@@ -84,8 +109,68 @@ def save_manifest(root: Path, manifest: Manifest) -> Path:
     return path
 
 
+def file_problem(file: str) -> str | None:
+    """Why a manifest ``file`` entry would point outside ``sequences/`` (None if it does not)."""
+    p = PurePosixPath(file)
+    if not file or p.is_absolute() or "\\" in file or ".." in p.parts or p == PurePosixPath("."):
+        return f"file {file!r} must be a relative path inside {SEQUENCES_DIR}/ (no '..', not absolute)"
+    return None
+
+
+def _want(value: Any, kind: type, where: str, path: Path, *, minimum: int | None = None) -> Any:
+    """``value`` if it is a ``kind`` (and at least ``minimum``), else one error naming ``where``."""
+    names = {str: "a string", int: "an integer", dict: "a mapping", list: "a list"}
+    if kind is int and isinstance(value, bool) or not isinstance(value, kind):
+        raise ManifestError(f"{path}: {where} must be {names[kind]}, got {type(value).__name__} "
+                            f"{value!r}")
+    if minimum is not None and value < minimum:
+        raise ManifestError(f"{path}: {where} must be >= {minimum}, got {value!r}")
+    return value
+
+
+def _text(value: Any, where: str, path: Path) -> str:
+    """A string field; a bare YAML number (``dataset_version: 1``) is taken as its text."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return str(value)
+    return _want(value, str, where, path)
+
+
+def _sequence(i: int, s: Any, path: Path) -> SequenceRecord:
+    where = f"sequences[{i}]"
+    if not isinstance(s, dict) or any(k not in s for k in _SEQ_KEYS):
+        raise ManifestError(f"{path}: {where} must be a mapping with keys {', '.join(_SEQ_KEYS)}")
+    file = _want(s["file"], str, f"{where}.file", path)
+    problem = file_problem(file)
+    if problem:
+        raise ManifestError(f"{path}: {where}.{problem}")
+    sha = _want(s["sha256"], str, f"{where}.sha256", path)
+    if not _SHA256.fullmatch(sha):
+        raise ManifestError(f"{path}: {where}.sha256 must be 64 lowercase hex digits, got {sha!r}")
+    return SequenceRecord(id=_want(s["id"], str, f"{where}.id", path), file=file,
+                          frames=_want(s["frames"], int, f"{where}.frames", path, minimum=0),
+                          points=_want(s["points"], int, f"{where}.points", path, minimum=0),
+                          sha256=sha)
+
+
+def read_manifest_doc(path: Path) -> dict:
+    """The top-level mapping of a manifest file, or a :class:`ManifestError` naming the file."""
+    try:
+        doc = yaml.load(path.read_text(), Loader=_Loader)
+    except yaml.YAMLError as e:
+        raise ManifestError(f"{path}: not valid YAML ({' '.join(str(e).split())})") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ManifestError(f"{path}: cannot be read ({getattr(e, 'strerror', None) or e})") from None
+    if not isinstance(doc, dict):
+        raise ManifestError(f"{path}: expected a mapping at the top level")
+    return doc
+
+
 def load_manifest(root: Path) -> Manifest:
-    """Read and check ``root/dataset.yaml``; a :class:`ManifestError` names what is wrong."""
+    """Read and check ``root/dataset.yaml``; a :class:`ManifestError` names the field at fault.
+
+    Every field is type-checked, every ``file`` must lie inside ``sequences/``, ids and files are
+    unique, and the splits name only listed sequences.
+    """
     root = Path(root)
     path = root / MANIFEST_NAME
     if root.is_file():
@@ -93,36 +178,38 @@ def load_manifest(root: Path) -> Manifest:
     if not root.is_dir():
         raise ManifestError(f"{root}: no such dataset folder")
     if not path.is_file():
-        raise ManifestError(f"{path}: missing; {root} is not a complete skyscan dataset "
-                            "(an interrupted generate leaves no manifest; rerun it with --resume)")
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise ManifestError(f"{path}: not valid YAML ({e})") from None
-    if not isinstance(doc, dict):
-        raise ManifestError(f"{path}: expected a mapping at the top level")
+        raise ManifestError(missing_manifest(root))
+    doc = read_manifest_doc(path)
     if "format_version" in doc:
         check_format_version(str(doc["format_version"]), str(path))
     missing = [k for k in _REQUIRED if k not in doc]
     if missing:
         raise ManifestError(f"{path}: missing keys {', '.join(missing)}")
-    seqs = []
-    for i, s in enumerate(doc["sequences"] or []):
-        if not isinstance(s, dict) or any(k not in s for k in _SEQ_KEYS):
-            raise ManifestError(f"{path}: sequences[{i}] must have keys {', '.join(_SEQ_KEYS)}")
-        seqs.append(SequenceRecord(id=str(s["id"]), file=str(s["file"]), frames=int(s["frames"]),
-                                   points=int(s["points"]), sha256=str(s["sha256"])))
-    ids = [s.id for s in seqs]
-    if len(set(ids)) != len(ids):
-        raise ManifestError(f"{path}: duplicate sequence ids")
-    for split, members in (doc["splits"] or {}).items():
-        unknown = set(members) - set(ids)
+    seqs = [_sequence(i, s, path) for i, s in enumerate(_want(doc["sequences"] or [], list,
+                                                              "sequences", path))]
+    for what in ("id", "file"):
+        values = [getattr(s, what) for s in seqs]
+        if len(set(values)) != len(values):
+            dup = next(v for v in values if values.count(v) > 1)
+            raise ManifestError(f"{path}: sequence {what} {dup!r} is listed twice")
+    ids = {s.id for s in seqs}
+    splits = {}
+    for name, members in _want(doc["splits"] or {}, dict, "splits", path).items():
+        members = _want(members or [], list, f"splits.{name}", path)
+        for m in members:
+            _want(m, str, f"splits.{name} entries", path)
+        unknown = set(members) - ids
         if unknown:
-            raise ManifestError(f"{path}: split {split!r} names unknown sequences "
+            raise ManifestError(f"{path}: split {name!r} names unknown sequences "
                                 f"{', '.join(sorted(unknown)[:5])}")
+        splits[str(name)] = list(members)
     return Manifest(
-        name=str(doc["name"]), dataset_version=str(doc["dataset_version"]),
-        format_version=str(doc["format_version"]), skyscan_version=str(doc["skyscan_version"]),
-        seed=int(doc["seed"]), preset=str(doc["preset"]), config=doc["config"] or {},
-        splits={k: list(v) for k, v in (doc["splits"] or {}).items()}, sequences=tuple(seqs),
+        name=_text(doc["name"], "name", path),
+        dataset_version=_text(doc["dataset_version"], "dataset_version", path),
+        format_version=str(doc["format_version"]),
+        skyscan_version=_text(doc["skyscan_version"], "skyscan_version", path),
+        seed=_want(doc["seed"], int, "seed", path, minimum=0),
+        preset=_text(doc["preset"] if doc["preset"] is not None else "", "preset", path),
+        config=_want(doc["config"] or {}, dict, "config", path),
+        splits=splits, sequences=tuple(seqs),
     )

@@ -6,26 +6,44 @@ import struct
 from collections.abc import Iterator
 from pathlib import Path
 
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from google.protobuf.message import DecodeError
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
+from mcap.stream_reader import CRCValidationError
 
-from ..errors import ChecksumError, FormatError, ManifestError, MissingTopicError, NotMcapError, \
-    TruncatedFileError
+from ..errors import ChecksumError, CorruptFileError, FormatError, ManifestError, MissingTopicError, \
+    NotMcapError, SchemaError, TruncatedFileError
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
 from .atomic import checksum_problem
-from .lean import MAGIC, ChunkError, LeanSummary, iter_chunk_messages, read_metadata, read_summary
+from .lean import MAGIC, ChunkError, CrcError, LeanSummary, iter_chunk_messages, read_metadata, \
+    read_summary
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest, missing_sequence
 from .topics import (
     CONFIG_ATTACHMENT,
     METADATA_NAME,
+    BOXES_TOPIC,
     OBJECTS_TOPIC,
     POINTS_TOPIC,
     REQUIRED_TOPICS,
     TF_TOPIC,
+    TOPIC_SCHEMAS,
 )
 
 _FRAME_TOPICS = (TF_TOPIC, POINTS_TOPIC, OBJECTS_TOPIC)
+_UNDECODABLE = (ValueError, KeyError, TypeError, DecodeError)
+
+
+def _decode_boxes(data: bytes) -> SceneUpdate:
+    msg = SceneUpdate()
+    msg.ParseFromString(bytes(data))
+    return msg
+
+
+#: How :meth:`SequenceReader.verify` decodes each topic.
+_DECODERS = {POINTS_TOPIC: codec.decode_points, TF_TOPIC: codec.decode_tf,
+             OBJECTS_TOPIC: codec.decode_objects, BOXES_TOPIC: _decode_boxes}
 
 
 def check_container(path: Path) -> None:
@@ -49,8 +67,10 @@ def check_container(path: Path) -> None:
 class SequenceReader:
     """One sequence file of format v1.
 
-    Opening checks the container, the ``skyscan`` metadata record, its format version and the
-    required topics; frames are then read lazily, a chunk at a time.
+    Opening checks the container, the summary's CRC, the ``skyscan`` metadata record, its format
+    version, and that every required topic is there with format v1's schema name, schema encoding
+    and message encoding (:data:`~.topics.TOPIC_SCHEMAS`); frames are then read lazily, a chunk at a
+    time, each chunk's CRC checked before any of its messages is decoded.
 
     Attributes
     ----------
@@ -75,27 +95,20 @@ class SequenceReader:
             if summary is None or not summary.chunks:
                 summary = self._summary_from_mcap()
             self._summary = summary
-            topics = {topic: cid for cid, (topic, _) in summary.channels.items()}
-            missing = [t for t in REQUIRED_TOPICS if t not in topics]
-            if missing:
-                raise MissingTopicError(f"{self.path}: missing required topic(s) {', '.join(missing)}")
+            topics = self._check_topics(summary)
             if METADATA_NAME not in summary.metadata:
                 raise FormatError(f"{self.path}: no '{METADATA_NAME}' metadata record")
             _, m = read_metadata(self._file, *summary.metadata[METADATA_NAME])
             check_format_version(m.get("format_version", "?"), str(self.path))
-            try:
-                self.info = SequenceInfo(
-                    sequence_id=m["sequence_id"], format_version=m["format_version"],
-                    skyscan_version=m["skyscan_version"], generator=m["generator"],
-                    preset=m["preset"], seed=int(m["seed"]), config_sha256=m["config_sha256"],
-                    sensor=m["sensor"],
-                )
-            except KeyError as e:
-                raise FormatError(f"{self.path}: metadata record lacks {e.args[0]!r}") from None
+            self.info = self._info(m)
             counts = summary.message_counts
             self.num_frames = int(counts.get(topics[POINTS_TOPIC], 0))
             self.topic_counts = {t: int(counts.get(cid, 0)) for t, cid in topics.items()}
             self._frame_channels = {topics[t]: t for t in _FRAME_TOPICS}
+            self._topic_channels = {topics[t]: t for t in REQUIRED_TOPICS}
+        except CrcError as e:
+            self._file.close()
+            raise CorruptFileError(f"{self.path}: {e}") from None
         except (McapError, ChunkError, struct.error, UnicodeDecodeError, ValueError) as e:
             self._file.close()
             check_container(self.path)  # a foreign or truncated file says so
@@ -103,6 +116,45 @@ class SequenceReader:
         except Exception:
             self._file.close()
             raise
+
+    def _check_topics(self, summary: LeanSummary) -> dict[str, int]:
+        """Channel id of each required topic, each checked against format v1's schema."""
+        topics: dict[str, int] = {}
+        for cid, (topic, _) in summary.channels.items():
+            if topic in TOPIC_SCHEMAS and topic in topics:
+                raise SchemaError(f"{self.path}: topic {topic} is on two channels; format v1 has one")
+            topics[topic] = cid
+        missing = [t for t in REQUIRED_TOPICS if t not in topics]
+        if missing:
+            raise MissingTopicError(f"{self.path}: missing required topic(s) {', '.join(missing)}")
+        for topic in REQUIRED_TOPICS:
+            cid = topics[topic]
+            name, encoding = summary.schemas.get(summary.channels[cid][1], ("", ""))
+            got = (name, encoding, summary.message_encodings.get(cid, ""))
+            want = TOPIC_SCHEMAS[topic]
+            if got != want:
+                raise SchemaError(
+                    f"{self.path}: topic {topic} has schema {got[0] or 'none'!r} ({got[1] or 'no'} "
+                    f"encoding), messages in {got[2]!r}; format v1 has {want[0]!r} ({want[1]}), "
+                    f"messages in {want[2]!r}: not a skyscan sequence file")
+        return topics
+
+    def _info(self, m: dict[str, str]) -> SequenceInfo:
+        """The ``skyscan`` metadata record as a :class:`SequenceInfo`, every key checked."""
+        keys = ("sequence_id", "format_version", "skyscan_version", "generator", "preset", "seed",
+                "config_sha256", "sensor")
+        lacking = [k for k in keys if k not in m]
+        if lacking:
+            raise FormatError(f"{self.path}: metadata record '{METADATA_NAME}' lacks "
+                              f"{', '.join(map(repr, lacking))}")
+        try:
+            seed = int(m["seed"])
+        except ValueError:
+            raise FormatError(f"{self.path}: metadata seed {m['seed']!r} is not an integer") from None
+        return SequenceInfo(
+            sequence_id=m["sequence_id"], format_version=m["format_version"],
+            skyscan_version=m["skyscan_version"], generator=m["generator"], preset=m["preset"],
+            seed=seed, config_sha256=m["config_sha256"], sensor=m["sensor"])
 
     def _summary_from_mcap(self) -> LeanSummary:
         """The summary through the ``mcap`` package (files written without chunk indexes)."""
@@ -113,15 +165,17 @@ class SequenceReader:
         return LeanSummary(
             schemas={i: (s.name, s.encoding) for i, s in summary.schemas.items()},
             channels={i: (c.topic, c.schema_id) for i, c in summary.channels.items()},
+            message_encodings={i: c.message_encoding for i, c in summary.channels.items()},
             message_counts=dict(stats.channel_message_counts) if stats else {},
             chunks=sorted((c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes),
             metadata={m.name: (m.offset, m.length) for m in summary.metadata_indexes},
         )
 
     def _mcap(self) -> SeekingReader:
-        """The ``mcap`` package's reader over this file (it starts by checking the magic)."""
+        """The ``mcap`` package's reader over this file (it starts by checking the magic), with its
+        CRC checks on."""
         self._file.seek(0)
-        return SeekingReader(self._file)
+        return SeekingReader(self._file, validate_crcs=True)
 
     def close(self) -> None:
         self._file.close()
@@ -148,6 +202,8 @@ class SequenceReader:
                 return
             for cid, t, data in iter_chunk_messages(self._file, self._summary.chunks, set(channels)):
                 yield channels[cid], t, data
+        except (CrcError, CRCValidationError) as e:
+            raise CorruptFileError(f"{self.path}: {e}") from None
         except (ChunkError, McapError, struct.error, RuntimeError) as e:
             raise FormatError(f"{self.path}: corrupt MCAP data ({e})") from None
 
@@ -173,14 +229,45 @@ class SequenceReader:
             return Frame(timestamp_ns=t, sensor_pose=codec.decode_tf(msgs[TF_TOPIC]),
                          points=codec.decode_points(msgs[POINTS_TOPIC]),
                          objects=codec.decode_objects(msgs[OBJECTS_TOPIC]))
-        except (ValueError, KeyError, TypeError) as e:
+        except _UNDECODABLE as e:
             raise FormatError(f"{self.path}: frame at {t} ns does not decode ({e})") from None
 
     def iter_objects(self) -> Iterator[tuple[int, tuple[ObjectLabel, ...]]]:
         """(timestamp_ns, labels) per frame, without decoding points."""
         channel = {cid: t for cid, t in self._frame_channels.items() if t == OBJECTS_TOPIC}
         for _, t, data in self._iter_messages(channel):
-            yield t, codec.decode_objects(data)
+            try:
+                yield t, codec.decode_objects(data)
+            except _UNDECODABLE as e:
+                raise FormatError(f"{self.path}: labels at {t} ns do not decode ({e})") from None
+
+    def verify(self) -> tuple[dict[str, int], int]:
+        """Read the whole file: every chunk's CRC, and every message of every required topic
+        decoded, in increasing time on each topic.
+
+        Returns
+        -------
+        counts : dict of topic to the number of messages found in the chunks
+        points : int
+            Points over all frames.
+        """
+        counts = dict.fromkeys(REQUIRED_TOPICS, 0)
+        last = dict.fromkeys(REQUIRED_TOPICS, -1)
+        points = 0
+        for topic, t, data in self._iter_messages(self._topic_channels):
+            if t <= last[topic]:
+                raise FormatError(f"{self.path}: {topic} message {counts[topic] + 1} at {t} ns is not "
+                                  f"after the one before ({last[topic]} ns)")
+            try:
+                value = _DECODERS[topic](data)
+            except _UNDECODABLE as e:
+                raise FormatError(f"{self.path}: {topic} message {counts[topic] + 1} at {t} ns does "
+                                  f"not decode ({e})") from None
+            if topic == POINTS_TOPIC:
+                points += len(value)
+            counts[topic] += 1
+            last[topic] = t
+        return counts, points
 
 
 class Dataset:
@@ -193,6 +280,7 @@ class Dataset:
         self.root = Path(root)
         self.manifest: Manifest = load_manifest(self.root)
         self._files = {s.id: s.file for s in self.manifest.sequences}
+        self._frames = {s.id: s.frames for s in self.manifest.sequences}
 
     @property
     def sequence_ids(self) -> list[str]:
@@ -205,10 +293,16 @@ class Dataset:
             raise ManifestError(f"{self.root}: no sequence {sequence_id!r} in the manifest") from None
 
     def open(self, sequence_id: str) -> SequenceReader:
+        """The sequence's reader; its frame count must agree with the manifest's."""
         path = self.path_of(sequence_id)
         if not path.is_file():
-            raise ManifestError(missing_sequence(self.root, path.name))
-        return SequenceReader(path)
+            raise ManifestError(missing_sequence(self.root, self._files[sequence_id]))
+        reader = SequenceReader(path)
+        want = self._frames[sequence_id]
+        if reader.num_frames != want:
+            reader.close()
+            raise ManifestError(f"{path}: {reader.num_frames} frames, the manifest says {want}")
+        return reader
 
     def frames(self, sequence_id: str) -> Iterator[Frame]:
         """Stream the frames of one sequence."""

@@ -108,3 +108,10 @@ PROTO_SCHEMAS = {
     BOXES_TOPIC: SceneUpdate,
     TF_TOPIC: FrameTransform,
 }
+
+#: (schema name, schema encoding, message encoding) of every required topic in format v1; a file
+#: whose topic of the same name carries anything else (a ROS 2 bag's CDR, say) is not format v1.
+TOPIC_SCHEMAS: dict[str, tuple[str, str, str]] = {
+    **{topic: (cls.DESCRIPTOR.full_name, "protobuf", "protobuf") for topic, cls in PROTO_SCHEMAS.items()},
+    OBJECTS_TOPIC: (OBJECT_LABELS_SCHEMA, "jsonschema", "json"),
+}

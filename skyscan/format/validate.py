@@ -1,4 +1,5 @@
-"""Check a dataset folder: structure, versions, required topics, counts and (optionally) checksums."""
+"""Check a dataset folder: structure, versions, required topics and their schemas, every chunk's CRC,
+every message decoded, counts against the manifest and (optionally) checksums."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ from pathlib import Path
 from ..errors import FormatError
 from .atomic import checksum_problem
 from .manifest import SEQUENCES_DIR, load_manifest, missing_sequence
+from .reader import SequenceReader
+from .topics import POINTS_TOPIC
 
 
 @dataclass
@@ -26,9 +29,11 @@ class ValidationReport:
 
 
 def validate_dataset(root: Path, checksums: bool = False) -> ValidationReport:
-    """Validate ``root``; a manifest that cannot be read at all is the one problem reported."""
-    from .reader import SequenceReader  # reader imports manifest; keep the module graph acyclic
+    """Validate ``root``; a manifest that cannot be read at all is the one problem reported.
 
+    Every sequence file is read whole (see :meth:`SequenceReader.verify`), so this costs about
+    as much as reading the dataset once; ``checksums`` adds a sha256 of every file.
+    """
     root = Path(root)
     report = ValidationReport(root=root)
     try:
@@ -55,6 +60,15 @@ def validate_dataset(root: Path, checksums: bool = False) -> ValidationReport:
                 uneven = {t: n for t, n in r.topic_counts.items() if n != r.num_frames}
                 if uneven:
                     report.problems.append(f"{path}: topics have unequal message counts {uneven}")
+                found, points = r.verify()
+                unsummarised = {t: n for t, n in found.items() if n != r.topic_counts[t]}
+                if unsummarised:
+                    report.problems.append(f"{path}: the chunks hold {unsummarised} messages, the "
+                                           f"summary's statistics say "
+                                           f"{ {t: r.topic_counts[t] for t in unsummarised} }")
+                if points != rec.points:
+                    report.problems.append(f"{path}: {points} points on {POINTS_TOPIC}, the "
+                                           f"manifest says {rec.points}")
                 report.frames += r.num_frames
         except FormatError as e:
             report.problems.append(str(e))

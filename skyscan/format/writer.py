@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
@@ -12,6 +12,7 @@ from ..frame import Frame, SequenceInfo
 from ..version import FORMAT_VERSION
 from . import codec
 from .atomic import commit, sha256_file, temp_path
+from .manifest import SequenceRecord
 from .topics import (
     BOXES_TOPIC,
     CONFIG_ATTACHMENT,
@@ -27,17 +28,6 @@ from .topics import (
 
 #: zstd chunks of about 4 MiB: a few frames each, so reading streams a chunk at a time.
 CHUNK_SIZE = 4 * 1024 * 1024
-
-
-@dataclass(frozen=True)
-class SequenceRecord:
-    """What the manifest keeps of one written sequence file."""
-
-    id: str
-    file: str
-    frames: int
-    points: int
-    sha256: str
 
 
 class SequenceWriter:

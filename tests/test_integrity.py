@@ -1,0 +1,226 @@
+"""No silent corruption: chunk and summary CRCs, schemas of foreign files, every message decoded,
+the manifest agreeing with its files and never pointing outside the dataset."""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap.stream_reader import CRCValidationError
+from mcap.writer import CompressionType, Writer
+
+from skyscan.errors import CorruptFileError, FormatError, ManifestError, SchemaError
+from skyscan.format import Dataset, SequenceReader, validate_dataset
+
+from conftest import make_frames
+
+
+def _resave(src: Path, dst: Path, compression: str = "none", replace=None) -> None:
+    """Copy a sequence file with the ``mcap`` writer (which records chunk and summary CRCs);
+    ``replace(topic, index, data)`` may swap a message's bytes."""
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out, compression=CompressionType[compression.upper()])
+        w.start()
+        for schema in summary.schemas.values():
+            w.register_schema(schema.name, schema.encoding, schema.data)
+        for ch in summary.channels.values():
+            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        seen: dict[str, int] = {}
+        for _, ch, m in reader.iter_messages():
+            k = seen[ch.topic] = seen.get(ch.topic, -1) + 1
+            data = replace(ch.topic, k, m.data) if replace else m.data
+            w.add_message(ch.id, m.log_time, data, m.publish_time)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        w.finish()
+
+
+def _chunk_records_span(path: Path) -> list[tuple[int, int]]:
+    """(offset, length) of each chunk's (compressed) records, from the mcap package's index."""
+    spans = []
+    with open(path, "rb") as f:
+        for c in make_reader(f).get_summary().chunk_indexes:
+            f.seek(c.chunk_start_offset + 9 + 8 + 8 + 8 + 4)
+            (n,) = struct.unpack("<I", f.read(4))
+            f.seek(n, 1)
+            (length,) = struct.unpack("<Q", f.read(8))
+            spans.append((f.tell(), length))
+    return spans
+
+
+def _flip(path: Path, offset: int) -> None:
+    data = bytearray(path.read_bytes())
+    data[offset] ^= 0x40
+    path.write_bytes(bytes(data))
+
+
+def _read_all(path: Path) -> list:
+    with SequenceReader(path) as r:
+        return list(r)
+
+
+def test_a_flipped_byte_in_an_uncompressed_chunk_is_caught_naming_file_and_chunk(dataset: Path):
+    path = dataset / "sequences" / "seq000.mcap"
+    _resave(path, path.with_suffix(".tmp"))
+    path.with_suffix(".tmp").replace(path)
+    clean = _read_all(path)
+    # a byte in the middle of the first frame's x coordinates: without a CRC it reads "fine"
+    with open(path, "rb") as f:
+        blob = f.read()
+    x0 = clean[0].points.xyz[250].tobytes()
+    at = blob.index(x0)
+    _flip(path, at + 3)  # the exponent byte of a float32: metres become hundreds of metres
+    with pytest.raises(CorruptFileError, match=r"seq000.mcap: chunk 1 of \d+ \(at byte \d+\): CRC mismatch"):
+        _read_all(path)
+    with open(path, "rb") as f:  # the mcap package, with its CRC check on, agrees it is corrupt
+        with pytest.raises(CRCValidationError):
+            list(make_reader(f, validate_crcs=True).iter_messages())
+    report = validate_dataset(dataset)
+    assert not report.ok and any("seq000.mcap: chunk 1" in p and "CRC mismatch" in p for p in report.problems)
+
+
+@pytest.mark.parametrize("where", [0.1, 0.3, 0.5, 0.7, 0.9])
+def test_a_flipped_byte_in_a_zstd_chunk_never_reads_as_data(dataset: Path, where: float):
+    path = dataset / "sequences" / "seq000.mcap"
+    clean = _read_all(path)
+    (start, length), *_ = _chunk_records_span(path)
+    _flip(path, start + int(where * length))
+    try:
+        got = _read_all(path)
+    except FormatError as e:
+        assert "seq000.mcap" in str(e)
+        return
+    # zstd happened to decode the same bytes: then every frame must be exactly the clean one
+    assert all(a.points.equals(b.points) and a.objects == b.objects for a, b in zip(got, clean, strict=True))
+
+
+def test_a_flipped_byte_in_the_summary_is_caught_on_opening(dataset: Path):
+    path = dataset / "sequences" / "seq000.mcap"
+    with open(path, "rb") as f:
+        summary_start = make_reader(f).get_summary() and struct.unpack(
+            "<Q", path.read_bytes()[-8 - 20:-8 - 12])[0]
+    _flip(path, summary_start + 12)
+    with pytest.raises(CorruptFileError, match="seq000.mcap: summary section: CRC mismatch"):
+        SequenceReader(path)
+
+
+def _foreign(path: Path, schema=("sensor_msgs/msg/PointCloud2", "ros2msg"), message_encoding="cdr",
+             topics=("/lidar/points", "/labels/boxes", "/labels/objects", "/tf")) -> None:
+    """An MCAP with skyscan's topic names (and even its metadata record) but other schemas."""
+    src = make_frames()[0]
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema(schema[0], schema[1], b"uint32 height\n")
+        for topic in topics:
+            ch = w.register_channel(topic, message_encoding, sid)
+            w.add_message(ch, log_time=1, data=src.points.xyz.tobytes()[:400], publish_time=1)
+        w.add_metadata("skyscan", {"format_version": "1.0.0", "sequence_id": "x", "skyscan_version": "0",
+                                   "generator": "g", "preset": "", "seed": "0", "config_sha256": "0",
+                                   "sensor": "hdl64e"})
+        w.finish()
+
+
+def test_a_ros2_bag_with_the_same_topic_names_is_refused_in_one_line(tmp_path: Path):
+    path = tmp_path / "ros2.mcap"
+    _foreign(path)
+    with pytest.raises(SchemaError) as e:
+        SequenceReader(path)
+    msg = str(e.value)
+    assert "\n" not in msg and "ros2.mcap: topic /lidar/points has schema 'sensor_msgs/msg/PointCloud2'" in msg
+    assert "'cdr'" in msg and "'foxglove.PointCloud'" in msg
+
+
+def test_the_right_schema_name_with_another_message_encoding_is_refused(tmp_path: Path, dataset: Path):
+    src = dataset / "sequences" / "seq000.mcap"
+    dst = tmp_path / "cbor.mcap"
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out)
+        w.start()
+        for schema in summary.schemas.values():
+            w.register_schema(schema.name, schema.encoding, schema.data)
+        for ch in summary.channels.values():
+            enc = "cbor" if ch.topic == "/labels/objects" else ch.message_encoding
+            w.register_channel(ch.topic, enc, ch.schema_id)
+        for _, ch, m in reader.iter_messages():
+            w.add_message(ch.id, m.log_time, m.data, m.publish_time)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        w.finish()
+    with pytest.raises(SchemaError, match=r"cbor.mcap: topic /labels/objects .* messages in 'cbor'"):
+        SequenceReader(dst)
+
+
+@pytest.mark.parametrize("topic, junk", [
+    ("/labels/boxes", b"\xff\xff\xff\xff"),
+    ("/tf", b"\x0a\xff\xff"),
+    ("/labels/objects", b"not json"),
+    ("/lidar/points", b"\x0a\x80"),
+])
+def test_validate_decodes_the_last_message_of_every_topic(dataset: Path, topic: str, junk: bytes):
+    path = dataset / "sequences" / "seq001.mcap"
+    tmp = path.with_suffix(".tmp")
+    _resave(path, tmp, "zstd", replace=lambda t, k, d: junk if (t, k) == (topic, 2) else d)
+    tmp.replace(path)
+    report = validate_dataset(dataset)
+    assert not report.ok
+    assert any(f"seq001.mcap: {topic} message 3 at" in p and "does not decode" in p for p in report.problems)
+
+
+def _edit_manifest(root: Path, edit) -> None:
+    path = root / "dataset.yaml"
+    doc = yaml.safe_load(path.read_text())
+    edit(doc)
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+
+
+def test_manifest_points_must_agree_with_the_file(dataset: Path):
+    _edit_manifest(dataset, lambda d: d["sequences"][1].update(points=1499))
+    report = validate_dataset(dataset)
+    assert report.problems == [f"{dataset / 'sequences' / 'seq001.mcap'}: 1500 points on /lidar/points, "
+                               "the manifest says 1499"]
+
+
+def test_manifest_frames_must_agree_on_open_too(dataset: Path):
+    _edit_manifest(dataset, lambda d: d["sequences"][0].update(frames=4))
+    with pytest.raises(ManifestError, match="seq000.mcap: 3 frames, the manifest says 4"):
+        list(Dataset(dataset).frames("seq000"))
+    assert not validate_dataset(dataset).ok
+
+
+@pytest.mark.parametrize("file", ["../outside.mcap", "/tmp/outside.mcap", "a/../../outside.mcap", "",
+                                  "..\\outside.mcap"])
+def test_manifest_files_stay_inside_the_dataset(dataset: Path, file: str):
+    # a valid sequence file sits outside the dataset: the manifest must not be able to reach it
+    outside = dataset / "outside.mcap"
+    (dataset / "sequences" / "seq000.mcap").rename(outside)
+    _edit_manifest(dataset, lambda d: d["sequences"][0].update(file=file))
+    with pytest.raises(ManifestError, match=r"dataset.yaml: sequences\[0\].file .* must be a relative path "
+                                            r"inside sequences/"):
+        Dataset(dataset)
+    report = validate_dataset(dataset)
+    assert len(report.problems) == 1 and "sequences[0].file" in report.problems[0]
+
+
+def test_crc_checks_leave_clean_files_reading_the_same(dataset: Path):
+    """The checks must not change what a clean file reads as (the mcap package as the oracle)."""
+    path = dataset / "sequences" / "seq000.mcap"
+    with open(path, "rb") as f:
+        ref = [m.data for _, c, m in make_reader(f, validate_crcs=True).iter_messages()
+               if c.topic == "/lidar/points"]
+    got = _read_all(path)
+    for data, frame in zip(ref, got, strict=True):
+        from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+
+        msg = PointCloud()
+        msg.ParseFromString(data)
+        xyz = np.frombuffer(msg.data, np.float32).reshape(-1, 7)[:, :3]
+        np.testing.assert_array_equal(xyz, frame.points.xyz)
