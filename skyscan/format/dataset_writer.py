@@ -1,25 +1,31 @@
 """Write a dataset folder so that a crash loses at most the sequence in flight.
 
 Each finished sequence file is renamed into ``sequences/`` and then recorded, with its sha256, in
-the journal ``.skyscan-journal.jsonl``. The manifest ``dataset.yaml`` is written last, so a folder
-without it is, by construction, incomplete (``validate`` says so). ``resume`` keeps the journalled
-sequences whose checksums still verify and lets the caller write only the rest.
+the journal ``.skyscan-journal.jsonl`` (fsynced line by line). The manifest ``dataset.yaml`` is
+written last, after every sequence file has been flushed to disk, so a folder without it is, by
+construction, incomplete (``validate`` says so). ``resume`` keeps the journalled sequences whose
+checksums still verify and lets the caller write only the rest.
+
+Nothing is deleted that is not provably skyscan's (:mod:`.folder`): ``overwrite`` removes only the
+manifest, the journal, the sequence files they list and skyscan's own temporary files, and only from
+a folder with a parseable skyscan manifest or journal; ``resume`` removes only temporary files.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import shutil
 from pathlib import Path
 from typing import Literal
 
-from ..errors import DatasetExistsError, ManifestError
-from ..version import FORMAT_VERSION, __version__
-from .atomic import sha256_file
-from .folder import JOURNAL_NAME, MANIFEST_NAME, SEQUENCES_DIR
-from .manifest import Manifest, SequenceRecord, save_manifest
+import yaml
 
+from ..errors import DatasetExistsError, ManifestError, OutputError
+from ..version import FORMAT_VERSION, __version__
+from .atomic import fsync_dir, sha256_file, write_text
+from .folder import JOURNAL_NAME, MANIFEST_NAME, SEQUENCES_DIR, TEMP_NAME, foreign_kind, \
+    journal_is_ours, manifest_is_ours
+from .manifest import Manifest, SequenceRecord, file_problem, save_manifest
 
 Mode = Literal["new", "overwrite", "resume"]
 
@@ -43,24 +49,68 @@ class DatasetWriter:
         self.seq_dir = self.root / SEQUENCES_DIR
         self.journal = self.root / JOURNAL_NAME
         self._done: dict[str, SequenceRecord] = {}
-        looks_like_dataset = any((self.root / n).exists() for n in (MANIFEST_NAME, JOURNAL_NAME,
-                                                                     SEQUENCES_DIR))
+        if self.root.exists() and not self.root.is_dir():
+            raise OutputError(f"{self.root}: is a file, not a folder; give the dataset folder to write")
+        try:
+            self._open(mode)
+        except OSError as e:
+            raise OutputError(f"{e.filename or self.root}: cannot write the dataset there "
+                              f"({e.strerror or e})") from None
+
+    def _open(self, mode: Mode) -> None:
         nonempty = self.root.is_dir() and any(self.root.iterdir())
+        ours = nonempty and (manifest_is_ours(self.root) or journal_is_ours(self.root))
+        stale: list[Path] = []
         if mode == "new" and nonempty:
-            raise DatasetExistsError(f"{self.root}: output folder is not empty; pass --overwrite to "
-                                     "replace it or --resume to complete an interrupted run")
+            if ours:
+                raise DatasetExistsError(f"{self.root}: holds a skyscan dataset; pass --overwrite to "
+                                         "replace it or --resume to complete an interrupted run")
+            raise DatasetExistsError(f"{self.root}: output folder is not empty and not a skyscan "
+                                     "dataset; choose an empty or new folder")
         if mode == "overwrite" and nonempty:
-            if not looks_like_dataset:
-                raise DatasetExistsError(f"{self.root}: not a skyscan dataset folder; refusing to "
-                                         "delete its contents with --overwrite")
-            for name in (MANIFEST_NAME, JOURNAL_NAME):
-                (self.root / name).unlink(missing_ok=True)
-            shutil.rmtree(self.seq_dir, ignore_errors=True)
+            if not ours:
+                kind = foreign_kind(self.root)
+                raise DatasetExistsError(
+                    f"{self.root}: not a skyscan dataset folder (no {MANIFEST_NAME} with a "
+                    f"format_version, no skyscan journal" + (f"; it looks like {kind}" if kind else "")
+                    + "); refusing to delete its contents with --overwrite")
+            stale = self._ours_to_replace()
         if mode == "resume":
             self._done = self._recover()
         self.seq_dir.mkdir(parents=True, exist_ok=True)
         if mode != "resume" or not self.journal.exists():
-            self._append({"config_sha256": config_sha256, "skyscan_version": __version__})
+            # replaces any old journal whole; it lists the old files still to delete, so that the
+            # folder stays provably ours, and they stay known, if this is interrupted
+            lines = [{"config_sha256": self.config_sha256, "skyscan_version": __version__}]
+            lines += [{"stale": p.relative_to(self.seq_dir).as_posix()} for p in stale
+                      if p.is_relative_to(self.seq_dir)]
+            write_text(self.journal, "".join(json.dumps(e) + "\n" for e in lines))
+        for p in stale:
+            p.unlink(missing_ok=True)
+        if mode == "overwrite":
+            for p in self.seq_dir.iterdir():
+                if TEMP_NAME.fullmatch(p.name) and p.is_file():
+                    p.unlink()
+
+    def _ours_to_replace(self) -> list[Path]:
+        """The manifest and the sequence files that the old manifest or journal lists."""
+        names = set()
+        manifest = self.root / MANIFEST_NAME
+        if manifest_is_ours(self.root):
+            doc = yaml.safe_load(manifest.read_text())
+            names |= {s.get("file") for s in (doc.get("sequences") or []) if isinstance(s, dict)}
+        if self.journal.is_file():
+            for line in self.journal.read_text(errors="replace").splitlines():
+                try:
+                    entry = json.loads(line)
+                except json.JSONDecodeError:
+                    continue
+                if isinstance(entry, dict):
+                    names |= {entry.get("file"), entry.get("stale")}
+        files = [self.seq_dir / n for n in sorted(n for n in names if isinstance(n, str))
+                 if not file_problem(n)]
+        # the manifest goes first: a crash part-way leaves an incomplete (journalled) folder
+        return [manifest] + [p for p in files if p.is_file()]
 
     def _append(self, entry: dict) -> None:
         with open(self.journal, "a") as f:
@@ -74,11 +124,13 @@ class DatasetWriter:
                                      "nothing to resume")
         if not self.journal.exists():
             if self.root.is_dir() and any(self.root.iterdir()):
+                kind = foreign_kind(self.root)
                 raise DatasetExistsError(f"{self.root}: no {JOURNAL_NAME}, so not an interrupted "
-                                         "skyscan run; use --overwrite")
+                                         f"skyscan run" + (f" (it looks like {kind})" if kind else "")
+                                         + "; nothing to resume")
             return {}
         done: dict[str, SequenceRecord] = {}
-        lines = self.journal.read_text().splitlines()
+        lines = self.journal.read_text(errors="replace").splitlines()
         for n, line in enumerate(lines):
             try:
                 entry = json.loads(line)
@@ -86,21 +138,29 @@ class DatasetWriter:
                 if n == len(lines) - 1:  # a crash mid-append: drop the torn last line
                     break
                 raise ManifestError(f"{self.journal}: line {n + 1} is not JSON") from None
+            if not isinstance(entry, dict):
+                raise ManifestError(f"{self.journal}: line {n + 1} is not a JSON object")
+            if "stale" in entry:  # an old file an interrupted --overwrite had still to delete
+                continue
             if "config_sha256" in entry:
                 if entry["config_sha256"] != self.config_sha256:
                     raise DatasetExistsError(f"{self.root}: the interrupted run used another config "
-                                             f"(sha256 {entry['config_sha256'][:12]}…, now "
+                                             f"(sha256 {str(entry['config_sha256'])[:12]}…, now "
                                              f"{self.config_sha256[:12]}…); use --overwrite")
                 continue
-            rec = SequenceRecord(**entry)
+            try:
+                rec = SequenceRecord(**entry)
+            except TypeError:
+                raise ManifestError(f"{self.journal}: line {n + 1} is not a sequence record "
+                                    f"(keys {', '.join(map(str, entry))})") from None
             path = self.seq_dir / rec.file
-            if path.is_file() and sha256_file(path) == rec.sha256:
+            if not file_problem(rec.file) and path.is_file() and sha256_file(path) == rec.sha256:
                 done[rec.id] = rec
-        # anything else in sequences/ (unjournalled, torn or failed checksums) is redone
+        # journalled files that fail their checksum are rewritten under the same name; only
+        # skyscan's own temporary files are removed, nothing it cannot prove it wrote
         if self.seq_dir.is_dir():
-            keep = {r.file for r in done.values()}
             for p in self.seq_dir.iterdir():
-                if p.name not in keep:
+                if TEMP_NAME.fullmatch(p.name) and p.is_file():
                     p.unlink()
         return done
 
@@ -128,6 +188,11 @@ class DatasetWriter:
         manifest = Manifest(name=name, dataset_version=dataset_version, format_version=FORMAT_VERSION,
                             skyscan_version=__version__, seed=seed, preset=preset, config=config,
                             splits=splits, sequences=tuple(self._done[s] for s in order))
+        # the sequence files were not fsynced one by one: flush them all before the manifest
+        # (fsynced itself) can name them
+        if hasattr(os, "sync"):
+            os.sync()
+        fsync_dir(self.seq_dir)
         save_manifest(self.root, manifest)
         self.journal.unlink(missing_ok=True)
         return manifest

@@ -33,9 +33,15 @@ CHUNK_SIZE = 4 * 1024 * 1024
 class SequenceWriter:
     """Write one sequence to ``path`` in format v1; the file appears only once complete.
 
-    Use as a context manager: frames go in with :meth:`write`; on a clean exit the file is
-    finished, fsynced and renamed into place and :attr:`record` is set; on an exception the
-    temporary file is removed.
+    Use as a context manager: frames go in with :meth:`write`, to a hidden temporary name beside
+    ``path``; on a clean exit the file is finished and renamed into place in one step (a reader sees
+    no file or the whole one) and :attr:`record` is set; on an exception the temporary file is
+    removed and whatever was at ``path`` before is left as it was.
+
+    The file is *not* fsynced (an fsync per file would cost a dataset of small files about a third
+    of its generation time): a sequence lost to a power cut fails its journalled checksum and
+    ``--resume`` redoes it, and :meth:`DatasetWriter.finish` flushes every file to disk before it
+    writes the manifest that names them.
 
     Parameters
     ----------
@@ -95,21 +101,27 @@ class SequenceWriter:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None:
-            self._file.close()
-            self._tmp.unlink(missing_ok=True)
+            self._discard()
             return
-        meta = {k: str(v) for k, v in asdict(self.info).items()}
-        meta["frames"] = str(self._frames)
-        self._mcap.add_metadata(METADATA_NAME, meta)
-        self._mcap.add_attachment(create_time=0, log_time=0, name=CONFIG_ATTACHMENT,
-                                  media_type="application/yaml", data=self.config_yaml.encode())
-        self._mcap.finish()
-        self._file.close()
-        digest = sha256_file(self._tmp)
-        # no fsync: a file lost to a power cut fails its journalled checksum and --resume redoes it
-        commit(self._tmp, self.path, sync=False)
+        try:
+            meta = {k: str(v) for k, v in asdict(self.info).items()}
+            meta["frames"] = str(self._frames)
+            self._mcap.add_metadata(METADATA_NAME, meta)
+            self._mcap.add_attachment(create_time=0, log_time=0, name=CONFIG_ATTACHMENT,
+                                      media_type="application/yaml", data=self.config_yaml.encode())
+            self._mcap.finish()
+            self._file.close()
+            digest = sha256_file(self._tmp)
+            commit(self._tmp, self.path, sync=False)  # see the class docstring: no fsync here
+        except BaseException:  # a full disk while finishing: leave nothing behind
+            self._discard()
+            raise
         self.record = SequenceRecord(id=self.info.sequence_id, file=self.path.name,
                                      frames=self._frames, points=self._points, sha256=digest)
+
+    def _discard(self) -> None:
+        self._file.close()
+        self._tmp.unlink(missing_ok=True)
 
 
 def write_sequence(path: Path, info: SequenceInfo, frames, config_yaml: str,
