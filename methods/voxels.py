@@ -158,9 +158,9 @@ def describe(points: np.ndarray, owner: np.ndarray, count: int, ranges: np.ndarr
     ranges : float (M,), m
         Range of each cluster from the sensor (drives σ).
     config : VoxelConfig
-    rotation : float (3, 3), optional
-        Rotation applied to the points first, e.g. the sensor pose's world <- sensor rotation to
-        describe clusters gravity-aligned.
+    rotation : float (3, 3) or (M, 3, 3), optional
+        Rotation applied to the points first (one for all, or one per cluster), e.g. the sensor
+        pose's world <- sensor rotation to describe clusters gravity-aligned.
 
     Returns
     -------
@@ -174,7 +174,8 @@ def describe(points: np.ndarray, owner: np.ndarray, count: int, ranges: np.ndarr
     if count == 0:
         return np.zeros((0, n, n, n), np.float32)
     if rotation is not None:
-        pts = pts @ np.asarray(rotation, np.float64).T
+        rot = np.asarray(rotation, np.float64)
+        pts = pts @ rot.T if rot.ndim == 2 else np.einsum("pij,pj->pi", rot[owner], pts)
     lo, hi = cluster_boxes(pts, owner, count)
     empty = ~np.isfinite(lo[:, 0])
     lo[empty], hi[empty] = 0.0, 0.0
