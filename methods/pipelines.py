@@ -39,8 +39,8 @@ from .voxels import VoxelConfig, describe
 from .voxnet import ClassifierError, VoxNetClassifier
 
 #: Segmentation defaults, chosen on the ``paper`` preset with seed 7 (see the README).
-DEFAULT_RADIUS_M = 0.75
-DEFAULT_MIN_SIZE = 3
+DEFAULT_RADIUS_M = 1.0
+DEFAULT_MIN_SIZE = 5
 
 
 class DetectionPipeline(MethodBase):

@@ -1,0 +1,61 @@
+"""Segmentation metrics on a hand-built frame whose outcomes and PQ are derived by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skyscan.metrics.segmentation import InstanceOutcomes, ground_scores, match_instances, summarise
+
+
+def _frame():
+    # instance 1 (drone, 4 pts): exactly cluster 0                          -> matched, IoU 1
+    # instance 2 (tree, 6 pts): cluster 1 holds 4 of them + 4 of instance 3 -> under (4/6 >= 1/2, IoU 4/10)
+    # instance 3 (cube, 4 pts): all in cluster 1                            -> under (IoU 4/10)
+    # instance 4 (tree, 6 pts): split 2 / 2 / 2 over clusters 2, 3, 4      -> over
+    # instance 5 (drone, 2 pts): noise                                      -> missed
+    # instance 2's other 2 points: noise; cluster 5: 3 ground points (instance 0) -> clutter
+    inst = np.array([1] * 4 + [2] * 4 + [3] * 4 + [4] * 6 + [5] * 2 + [2] * 2 + [0] * 3)
+    cls = np.array([1] * 4 + [2] * 4 + [3] * 4 + [2] * 6 + [1] * 2 + [2] * 2 + [9] * 3)
+    clu = np.array([0] * 4 + [1] * 8 + [2, 2, 3, 3, 4, 4] + [-1, -1] + [-1, -1] + [5] * 3)
+    xyz = np.zeros((len(inst), 3))
+    xyz[:, 0] = np.where(inst == 1, 10.0, 25.0)
+    return clu, inst, cls, xyz
+
+
+def test_outcomes_by_hand():
+    o = match_instances(*_frame())
+    np.testing.assert_array_equal(o.class_id, [1, 2, 3, 2, 1])
+    np.testing.assert_array_equal(o.outcome, [0, 1, 1, 2, 3])  # matched under under over missed
+    np.testing.assert_allclose(o.iou, [1, 0, 0, 0, 0])
+    np.testing.assert_allclose(o.range_m, [10, 25, 25, 25, 25])
+    # unmatched: cluster 1 (4 tree + 4 cube points: the tie goes to the higher instance, cube),
+    # clusters 2, 3, 4 (tree), cluster 5 (ground: clutter, class 0)
+    assert sorted(o.false_clusters.tolist()) == [0, 2, 2, 2, 3]
+
+
+def test_pq_and_rates_by_hand():
+    o = match_instances(*_frame())
+    s = summarise(o, {1: "drone", 2: "tree", 3: "cube"}, range_bins=(0, 20, 50))
+    a = s["all"]
+    assert (a["matched"], a["under"], a["over"], a["missed"], a["false_clusters"]) == (1, 2, 1, 1, 5)
+    # PQ = 1 / (1 + 5/2 + 4/2) = 2/11
+    assert a["pq"] == pytest.approx(2 / 11)
+    assert a["under_rate"] == pytest.approx(2 / 5) and a["sq"] == 1.0
+    d = s["per_class"]["drone"]
+    assert (d["matched"], d["missed"], d["false_clusters"]) == (1, 1, 0)
+    assert d["pq"] == pytest.approx(1 / (1 + 0 + 0.5))
+    assert s["per_range"]["0-20"]["instances"] == 1 and s["per_range"]["20-50"]["instances"] == 4
+    assert summarise(o, {}, min_points=3)["all"]["instances"] == 4  # the 2-point drone is left out
+
+
+def test_concat_sums_counts():
+    o = match_instances(*_frame())
+    both = summarise(InstanceOutcomes.concat([o, o]), {})["all"]
+    assert both["instances"] == 10 and both["pq"] == pytest.approx(2 / 11)
+
+
+def test_ground_scores_by_hand():
+    s = ground_scores(np.array([1, 1, 0, 0, 1], bool), np.array([1, 0, 1, 0, 1], bool))
+    assert (s["tp"], s["fp"], s["fn"]) == (2, 1, 1)
+    assert s["precision"] == pytest.approx(2 / 3) and s["recall"] == pytest.approx(2 / 3)
