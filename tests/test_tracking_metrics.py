@@ -1,0 +1,187 @@
+"""Tracking metrics: MOTA, IDF1 and HOTA against TrackEval; continuity measures derived by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from trackeval.metrics import CLEAR, HOTA, Identity
+
+from skyscan.metrics import mot
+from skyscan.metrics.tracking import TrackingFrame, evaluate_sequence, summarize
+
+DT_NS = 100_000_000
+
+
+def _frame(t, gt, pred, hidden=()):
+    """gt, pred: {id: (x, y, z)}; hidden: gt ids hidden in this frame."""
+    g_ids = np.array(sorted(gt), np.int64)
+    p_ids = np.array(sorted(pred), np.int64)
+    return TrackingFrame(
+        t, g_ids, np.array([gt[i] for i in g_ids], float).reshape(-1, 3),
+        np.array([i in hidden for i in g_ids], bool), p_ids,
+        np.array([pred[i] for i in p_ids], float).reshape(-1, 3))
+
+
+def _trackeval(frames, threshold_m=1.0):
+    """TrackEval's CLEAR, Identity and HOTA on the same similarities."""
+    gts = sorted({int(g) for f in frames for g in f.gt_ids})
+    prs = sorted({int(p) for f in frames for p in f.pred_ids})
+    data = {
+        "num_timesteps": len(frames), "num_gt_ids": len(gts), "num_tracker_ids": len(prs),
+        "num_gt_dets": sum(len(f.gt_ids) for f in frames),
+        "num_tracker_dets": sum(len(f.pred_ids) for f in frames),
+        "gt_ids": [np.array([gts.index(int(g)) for g in f.gt_ids], int) for f in frames],
+        "tracker_ids": [np.array([prs.index(int(p)) for p in f.pred_ids], int) for f in frames],
+        "similarity_scores": [mot.similarity(f.gt_positions, f.pred_positions, threshold_m)
+                              for f in frames],
+    }
+    quiet = {"PRINT_CONFIG": False}
+    out = {}
+    for metric in (CLEAR(quiet), Identity(quiet), HOTA(quiet)):
+        out.update(metric.eval_sequence(data))
+    return out
+
+
+def _random_sequence(rng, n_frames=40, n_gt=3):
+    """Drones on noisy lines; tracks that follow them with noise, swaps, drop-outs and clutter."""
+    frames = []
+    start = rng.uniform(-10, 10, (n_gt, 3))
+    vel = rng.uniform(-1, 1, (n_gt, 3))
+    owner = {g: g + 10 for g in range(n_gt)}
+    next_id = 100
+    for k in range(n_frames):
+        gt = {g + 1: tuple(start[g] + vel[g] * k * 0.1) for g in range(n_gt)}
+        pred = {}
+        if rng.random() < 0.1:  # an id swap between two drones
+            a, b = rng.choice(n_gt, 2, replace=False)
+            owner[a], owner[b] = owner[b], owner[a]
+        if rng.random() < 0.05:  # a track is replaced by a new id
+            g = int(rng.integers(n_gt))
+            owner[g] = next_id
+            next_id += 1
+        for g in range(n_gt):
+            if rng.random() < 0.8:
+                pred[owner[g]] = tuple(np.array(gt[g + 1]) + rng.normal(0, 0.5, 3))
+        if rng.random() < 0.3:  # clutter
+            pred[int(rng.integers(500, 505))] = tuple(rng.uniform(-10, 10, 3))
+        if rng.random() < 0.5:  # a decoy close to a drone: the matching has to choose
+            g = int(rng.integers(n_gt))
+            pred[int(rng.integers(600, 603))] = tuple(np.array(gt[g + 1]) + rng.normal(0, 0.4, 3))
+        hidden = {g + 1 for g in range(n_gt) if rng.random() < 0.2}
+        frames.append(_frame(k * DT_NS, gt, pred, hidden))
+    return frames
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_mota_idf1_hota_match_trackeval(seed):
+    frames = _random_sequence(np.random.default_rng(seed))
+    ours = summarize(evaluate_sequence(frames))
+    ref = _trackeval(frames)
+    assert ours["mota"] == pytest.approx(ref["MOTA"])
+    assert ours["id_switches"] == ref["IDSW"]
+    assert ours["idf1"] == pytest.approx(ref["IDF1"])
+    assert ours["hota"] == pytest.approx(float(np.mean(ref["HOTA"])))
+    # TrackEval's MOTP is a mean similarity; ours is the mean distance it stands for
+    assert 1 - ours["motp_m"] / 2.0 == pytest.approx(ref["MOTP"])
+    if all(len(f.pred_ids) for f in frames):
+        # TrackEval skips a frame without tracks when it counts interruptions; we count it
+        assert ours["fragmentations"] == ref["Frag"]
+
+
+def test_sequences_combine_like_trackeval():
+    rng = np.random.default_rng(9)
+    seqs = [_random_sequence(rng, n_frames=20) for _ in range(3)]
+    ours = summarize([evaluate_sequence(s) for s in seqs])
+    refs = [_trackeval(s) for s in seqs]
+    hota = HOTA({"PRINT_CONFIG": False}).combine_sequences(
+        {i: {k: r[k] for k in r if k in HOTA({"PRINT_CONFIG": False}).fields} for i, r in enumerate(refs)})
+    clear = CLEAR({"PRINT_CONFIG": False}).combine_sequences(
+        {i: {k: r[k] for k in r if k in CLEAR({"PRINT_CONFIG": False}).fields} for i, r in enumerate(refs)})
+    assert ours["hota"] == pytest.approx(float(np.mean(hota["HOTA"])))
+    assert ours["mota"] == pytest.approx(clear["MOTA"])
+
+
+def _line(k):
+    return (float(k), 0.0, 5.0)
+
+
+def test_a_track_that_drops_for_three_hidden_frames():
+    frames = []
+    for k in range(10):
+        pred = {} if 4 <= k <= 6 else {7: (k + 0.3, 0.0, 5.0)}
+        frames.append(_frame(k * DT_NS, {1: _line(k)}, pred, hidden={1} if 4 <= k <= 6 else ()))
+    m = summarize(evaluate_sequence(frames))
+    assert m["coverage"] == pytest.approx(0.7)
+    assert m["longest_gap_s"] == pytest.approx(0.3)
+    assert m["mean_tid_s"] == 0.0
+    assert m["fragmentations"] == 1 and m["id_switches"] == 0
+    assert m["occlusions"] == 1 and m["same_id_after_occlusion"] == 1.0
+    assert m["rmse_m"] == pytest.approx(0.3)
+    assert m["mota"] == pytest.approx(0.7)  # 7 TP, 3 FN, no FP
+
+
+def test_a_track_stuck_in_the_canopy_loses_the_drone_and_a_new_id_takes_over():
+    frames = []
+    for k in range(10):
+        if k < 4:
+            pred = {3: _line(k)}
+        elif k < 7:
+            pred = {3: _line(3)}            # stuck where it last matched
+        else:
+            pred = {3: _line(3), 4: _line(k)}  # a new track picks the drone up
+        frames.append(_frame(k * DT_NS, {1: _line(k)}, pred, hidden={1} if 4 <= k <= 5 else ()))
+    m = summarize(evaluate_sequence(frames))
+    # frames 0-3 matched to 3 (frame 4: the stuck track is 1 m off - still within the threshold)
+    assert m["coverage"] == pytest.approx(0.8)
+    assert m["longest_gap_s"] == pytest.approx(0.2)
+    assert m["id_switches"] == 1
+    assert m["occlusions"] == 1 and m["same_id_after_occlusion"] == 0.0
+
+
+def test_clear_keeps_a_match_that_continues_over_a_closer_newcomer():
+    frames = [_frame(0, {1: _line(0)}, {1: _line(0)}),
+              _frame(DT_NS, {1: _line(1)}, {1: (1.8, 0.0, 5.0), 2: (1.1, 0.0, 5.0)})]
+    m = summarize(evaluate_sequence(frames))
+    assert m["id_switches"] == 0
+    assert m["mota"] == pytest.approx((2 - 1 - 0) / 2)
+    assert m["motp_m"] == pytest.approx(0.4)
+
+
+def test_an_id_swap_at_a_crossing():
+    frames = []
+    for k in range(10):
+        a, b = (float(k), 0.0, 5.0), (float(k), 4.0, 5.0)
+        pred = {1: a, 2: b} if k < 5 else {1: b, 2: a}
+        frames.append(_frame(k * DT_NS, {1: a, 2: b}, pred))
+    m = summarize(evaluate_sequence(frames))
+    assert m["id_switches"] == 2
+    assert m["mota"] == pytest.approx((20 - 0 - 2) / 20)
+    assert m["idf1"] == pytest.approx(2 * 10 / 40)
+    assert m["coverage"] == pytest.approx(1.0) and m["longest_gap_s"] == 0.0
+
+
+def test_a_late_start_is_timed_by_the_real_timestamps():
+    times_ms = [0, 100, 250, 300, 400, 500]
+    frames = [_frame(t * 1_000_000, {1: _line(k)}, {5: _line(k)} if k >= 3 else {})
+              for k, t in enumerate(times_ms)]
+    m = summarize(evaluate_sequence(frames))
+    assert m["mean_tid_s"] == pytest.approx(0.3)
+    # matched frames 3, 4, 5 last 0.1, 0.1 and the median interval (0.1) of 0.6 s in all
+    assert m["coverage"] == pytest.approx(0.3 / 0.6)
+
+
+def test_a_drone_never_tracked_has_its_whole_time_as_gap_and_tid():
+    frames = [_frame(k * DT_NS, {1: _line(k)}, {2: (50.0, 0, 0)}) for k in range(5)]
+    m = summarize(evaluate_sequence(frames))
+    assert m["coverage"] == 0.0
+    assert m["longest_gap_s"] == pytest.approx(0.5) and m["mean_tid_s"] == pytest.approx(0.5)
+    assert np.isnan(m["rmse_m"]) and m["mota"] == pytest.approx(-1.0)
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(ValueError, match="unique"):
+        TrackingFrame(0, np.array([1, 1]), np.zeros((2, 3)), np.zeros(2, bool),
+                      np.zeros(0, np.int64), np.zeros((0, 3)))
+    frames = [_frame(0, {1: _line(0)}, {}), _frame(0, {1: _line(1)}, {})]
+    with pytest.raises(ValueError, match="increase"):
+        evaluate_sequence(frames)
