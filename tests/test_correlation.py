@@ -1,0 +1,102 @@
+"""The correlation filter: FFT correlation against SciPy's direct one, hand-made drones and leaves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.signal import correlate
+
+from skyscan.methods import correlation as corr
+
+
+def _quad(rng, center, span=0.8, n=300):
+    """Points on a quadcopter's two crossed arms and four rotor rings, world frame."""
+    c = np.asarray(center, float)
+    t = rng.uniform(-span / 2, span / 2, n // 4)
+    arms = np.concatenate([np.column_stack([t, t, np.zeros_like(t)]),
+                           np.column_stack([t, -t, np.zeros_like(t)])]) / np.sqrt(2)
+    a = rng.uniform(0, 2 * np.pi, n // 2)
+    hubs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * span / (2 * np.sqrt(2))
+    h = hubs[rng.integers(0, 4, n // 2)]
+    rings = np.column_stack([h[:, 0] + 0.12 * np.cos(a), h[:, 1] + 0.12 * np.sin(a),
+                             np.full(n // 2, 0.05)])
+    return c + np.concatenate([arms, rings]) + rng.normal(0, 0.01, (n, 3))
+
+
+def _leaves(rng, center, radius=0.6, n=1500):
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return np.asarray(center, float) + d * radius * rng.uniform(0, 1, (n, 1)) ** (1 / 3)
+
+
+def test_fft_correlation_equals_direct_correlation():
+    rng = np.random.default_rng(0)
+    s, t = rng.random((23, 19, 17)), rng.random((7, 8, 5))
+    assert np.allclose(corr.cross_correlate(s, t), correlate(s, t, mode="valid", method="direct"))
+    assert np.allclose(corr.window_sums(s, t.shape),
+                       correlate(s, np.ones(t.shape), mode="valid", method="direct"))
+
+
+def test_bhattacharyya_by_hand():
+    p = np.zeros((2, 2, 2))
+    q = np.zeros((2, 2, 2))
+    p[0, 0, 0] = p[1, 1, 1] = 3.0  # two equal cells
+    q[0, 0, 0] = 5.0               # one of them
+    assert corr.bhattacharyya(p, p) == pytest.approx(1.0)
+    assert corr.bhattacharyya(p, q) == pytest.approx(np.sqrt(0.5))
+    assert corr.bhattacharyya(q, 1.0 - (q > 0)) == 0.0
+    assert corr.bhattacharyya(p, np.zeros_like(p)) == 0.0
+
+
+def test_rasterise_puts_points_in_the_right_voxels():
+    g = corr.rasterise(np.array([[0.05, 0.05, 0.05], [0.05, 0.05, 0.06], [0.35, 0.15, 0.05],
+                                 [9.0, 9.0, 9.0]]), np.array([0.2, 0.2, 0.2]), (4, 4, 4), 0.1, 0.0)
+    assert g.values[0, 0, 0] == 2 and g.values[3, 1, 0] == 1 and g.values.sum() == 3
+
+
+def test_search_finds_a_shifted_drone_beside_leaves():
+    rng = np.random.default_rng(1)
+    cf = corr.CorrelationFilter()
+    start = np.array([10.0, 2.0, 5.0])
+    template = cf.template(_quad(rng, start), start)
+    shift = np.array([0.43, -0.27, 0.18])
+    scene = np.concatenate([_quad(rng, start + shift), _leaves(rng, start + [0.0, 1.4, 0.3])])
+    best = cf.search(template, scene, start)[0]
+    assert np.linalg.norm(best.position - (start + shift)) < 0.05
+    assert best.similarity > 0.8 and cf.accepts(best)
+
+
+def test_leaves_alone_are_no_measurement():
+    rng = np.random.default_rng(2)
+    cf = corr.CorrelationFilter()
+    start = np.array([10.0, 2.0, 5.0])
+    template = cf.template(_quad(rng, start), start)
+    matches = cf.search(template, _leaves(rng, start + [0.2, 0.1, 0.0], radius=1.5, n=4000), start)
+    assert matches and max(m.similarity for m in matches) < cf.threshold
+    assert cf.search(template, np.zeros((0, 3)), start) == []
+
+
+def test_template_learns_only_from_confident_matches():
+    cf = corr.CorrelationFilter(update_threshold=0.7, update_rate=0.25)
+    t = np.zeros((2, 2, 2))
+    t[0, 0, 0] = 1.0
+    w = np.zeros((2, 2, 2))
+    w[1, 1, 1] = 4.0
+    weak = corr.Match(np.zeros(3), 0.69, 0.9, w)
+    strong = corr.Match(np.zeros(3), 0.71, 0.9, w)
+    assert cf.updated(t, weak) is t
+    new = cf.updated(t, strong)
+    assert new[0, 0, 0] == pytest.approx(0.75) and new[1, 1, 1] == pytest.approx(0.25)
+
+
+def test_subvoxel_peak_locates_a_drone_to_a_third_of_a_voxel():
+    errors = []
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        cf = corr.CorrelationFilter(voxel_m=0.1)
+        start = np.array([10.0, 2.0, 5.0])
+        template = cf.template(_quad(rng, start), start)
+        shift = rng.uniform(-1, 1, 3)
+        best = cf.search(template, _quad(rng, start + shift), start)[0]
+        errors.append(np.linalg.norm(best.position - start - shift))
+    assert max(errors) < 0.035  # on whole voxels alone it is up to ~0.08 m here
