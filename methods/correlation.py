@@ -31,7 +31,7 @@ EPS = 1e-12
 
 @dataclass(frozen=True, eq=False)
 class VoxelGrid:
-    """A block of voxels: ``values`` float64 (X, Y, Z); voxel (i, j, k) covers
+    """A block of voxels: ``values`` float32 (X, Y, Z); voxel (i, j, k) covers
     ``origin + (i, j, k) * voxel_m`` to one voxel further, world frame, m."""
 
     values: np.ndarray
@@ -55,7 +55,7 @@ class Match:
         Bhattacharyya coefficient of template and window, in [0, 1].
     response : float
         The normalised cross-correlation at the shift, in [0, 1].
-    window : float64 (X, Y, Z)
+    window : float32 (X, Y, Z)
         The search grid under the template at the (integer) shift.
     """
 
@@ -72,7 +72,7 @@ def rasterise(points: np.ndarray, center: np.ndarray, shape: tuple[int, int, int
     idx = np.floor((np.asarray(points, float) - origin) / voxel_m).astype(np.int64)
     inside = np.all((idx >= 0) & (idx < np.array(shape)), axis=1)
     flat = np.ravel_multi_index(idx[inside].T, shape)
-    values = np.bincount(flat, minlength=int(np.prod(shape))).reshape(shape).astype(float)
+    values = np.bincount(flat, minlength=int(np.prod(shape))).reshape(shape).astype(np.float32)
     if blur_vox > 0:
         values = gaussian_filter(values, blur_vox, mode="constant", truncate=3.0)
     return VoxelGrid(values, origin, float(voxel_m))
@@ -94,7 +94,7 @@ def cross_correlate(search: np.ndarray, template: np.ndarray) -> np.ndarray:
 
 def window_sums(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     """Sum of ``values`` under a box of ``shape`` at every valid shift (a summed-volume table)."""
-    c = np.pad(values, [(1, 0)] * values.ndim).cumsum(0).cumsum(1).cumsum(2)
+    c = np.pad(values.astype(np.float64), [(1, 0)] * values.ndim).cumsum(0).cumsum(1).cumsum(2)
     X, Y, Z = (n - s + 1 for n, s in zip(values.shape, shape))
     a, b, d = shape
     return (c[a:a + X, b:b + Y, d:d + Z] - c[:X, b:b + Y, d:d + Z] - c[a:a + X, :Y, d:d + Z]
@@ -105,8 +105,11 @@ def window_sums(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 def normalised_correlation(search: np.ndarray, template: np.ndarray) -> np.ndarray:
     """Cosine similarity of the template and the window at every valid shift, in [0, 1]."""
     num = cross_correlate(search, template)
-    energy = np.maximum(window_sums(search ** 2, template.shape), 0.0)
-    return np.clip(num / (np.sqrt(energy) * np.linalg.norm(template) + EPS), 0.0, 1.0)
+    energy = window_sums(search ** 2, template.shape)
+    # FFT round-off is ~1e-7 of the largest values: windows with (next to) nothing in them score 0
+    filled = energy > 1e-6 * max(float(energy.max()), EPS)
+    den = np.sqrt(np.where(filled, energy, 1.0)) * float(np.linalg.norm(template))
+    return np.where(filled, np.clip(num / np.maximum(den, EPS), 0.0, 1.0), 0.0)
 
 
 def bhattacharyya(p: np.ndarray, q: np.ndarray) -> float:
@@ -171,12 +174,12 @@ class CorrelationFilter:
         How many peaks of the response are scored per search.
     """
 
-    voxel_m: float = 0.1
-    template_size_m: float = 1.6
-    search_margin_m: float = 1.5
+    voxel_m: float = 0.15
+    template_size_m: float = 1.5
+    search_margin_m: float = 1.2
     blur_vox: float = 1.0
-    threshold: float = 0.5
-    update_threshold: float = 0.7
+    threshold: float = 0.8
+    update_threshold: float = 0.9
     update_rate: float = 0.3
     candidates: int = 3
 

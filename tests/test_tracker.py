@@ -1,0 +1,156 @@
+"""The tracker on hand-made scenes: a drone through a canopy of leaves, two drones crossing, the
+bookkeeping rules (gated assignment, m-of-n birth, bounded coasting)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skyscan.methods.association import Lifecycle, gated_assignment
+from skyscan.methods.correlation import CorrelationFilter
+from skyscan.methods.imm import IMMFilter
+from skyscan.methods.kalman import NCVFilter
+from skyscan.methods.tracker import Detected, NoMotion, Tracker
+from skyscan.methods.ukf import UKFCoordinatedTurn
+
+from test_correlation import _leaves, _quad
+
+DT_NS = 100_000_000
+
+
+def _canopy_pass(seed=0, frames=40, speed=4.0, hidden=range(14, 24)):
+    """A drone flying +x at ``speed`` through a ball of leaves that hides it in ``hidden`` frames.
+
+    Returns per frame (points, Detected, true position).
+    """
+    rng = np.random.default_rng(seed)
+    canopy = _leaves(rng, [7.0 + 4.0, 0.3, 5.0], radius=1.6, n=6000)
+    out = []
+    for k in range(frames):
+        pos = np.array([4.0 + speed * k * 0.1, 0.0, 5.0])
+        parts, centers, scores, members = [canopy], [canopy.mean(0)], [0.05], [canopy]
+        if k not in hidden:
+            d = _quad(rng, pos)
+            parts.append(d)
+            centers.append(d.mean(0))
+            scores.append(0.9)
+            members.append(d)
+        out.append((np.concatenate(parts), Detected(np.array(centers), np.array(scores),
+                                                    tuple(members)), pos))
+    return out
+
+
+def _run(tracker, scene):
+    tracker.reset()
+    return [tracker.step(k * DT_NS, pts, det) for k, (pts, det, _) in enumerate(scene)]
+
+
+def _ids_on_drone(results, scene, within=1.0):
+    """Per frame: the ids of confirmed or coasting tracks within ``within`` m of the drone."""
+    return [{t.track_id for t in tracks if t.status != "tentative"
+             and np.linalg.norm(t.position - pos) < within}
+            for tracks, (_, _, pos) in zip(results, scene)]
+
+
+def _tracker(motion, **kw):
+    return Tracker(motion, CorrelationFilter(), Lifecycle(3, 5, max_coast_s=1.5), **kw)
+
+
+def test_kalman_tracker_gets_through_the_canopy_with_one_id():
+    scene = _canopy_pass()
+    on = _ids_on_drone(_run(_tracker(NCVFilter(accel_psd=1.0)), scene), scene)
+    after_birth = on[2:]
+    assert all(len(s) == 1 for s in after_birth)          # followed in every frame, hidden or not
+    assert len(set().union(*after_birth)) == 1            # by one id
+
+
+def test_correlation_only_tracker_is_left_behind_in_the_canopy():
+    scene = _canopy_pass()
+    results = _run(_tracker(NoMotion()), scene)
+    on = _ids_on_drone(results, scene)
+    assert all(len(s) == 1 for s in on[2:14])             # it follows the visible drone
+    assert sum(len(s) == 0 for s in on[14:24]) >= 7       # but not through the hidden frames
+    before, after = set().union(*on[2:14]), set().union(*on[26:])
+    assert after and not (before & after)                  # the drone is picked up again by a new id
+
+
+@pytest.mark.parametrize("motion", [UKFCoordinatedTurn(), IMMFilter()], ids=["ukf", "imm"])
+def test_maneuver_aware_trackers_also_get_through(motion):
+    scene = _canopy_pass(seed=3)
+    on = _ids_on_drone(_run(_tracker(motion), scene), scene)
+    assert all(len(s) == 1 for s in on[2:]) and len(set().union(*on[2:])) == 1
+
+
+def test_tracks_are_born_tentative_and_confirmed_after_m_of_n_hits():
+    scene = _canopy_pass(frames=6, hidden=())
+    results = _run(_tracker(NCVFilter()), scene)
+    assert [t.status for t in results[0]] == ["tentative"]
+    assert [t.status for t in results[1]] == ["tentative"]
+    assert [t.status for t in results[2]] == ["confirmed"]  # 3 of 5
+    for tracks in results:
+        for t in tracks:
+            assert t.covariance.shape == (6, 6) and np.all(np.linalg.eigvalsh(t.covariance) >= -1e-9)
+
+
+def test_a_coasting_track_is_dropped_after_max_coast_s():
+    scene = _canopy_pass(frames=40, hidden=range(10, 40))
+    tr = Tracker(NCVFilter(), CorrelationFilter(), Lifecycle(3, 5, max_coast_s=0.5))
+    results = _run(tr, scene)
+    # last measured in frame 9; coasting in frames 10..14 (0.5 s), gone from frame 15
+    assert [t.status for t in results[14]] == ["coasting"]
+    assert results[15] == ()
+
+
+def test_low_scores_start_no_tracks():
+    scene = _canopy_pass(frames=8, hidden=range(8))  # only the leaves, score 0.05
+    assert all(r == () for r in _run(_tracker(NCVFilter()), scene))
+
+
+def test_two_crossing_drones_keep_their_ids():
+    rng = np.random.default_rng(5)
+    frames = []
+    for k in range(30):
+        a = np.array([-6.0 + 0.4 * k, 0.0, 5.0])
+        b = np.array([0.0, -6.0 + 0.4 * k, 6.2])
+        qa, qb = _quad(rng, a), _quad(rng, b)
+        det = Detected(np.array([qa.mean(0), qb.mean(0)]), np.array([0.9, 0.9]), (qa, qb))
+        frames.append((np.concatenate([qa, qb]), det, (a, b)))
+    tr = _tracker(NCVFilter(accel_psd=1.0))
+    tr.reset()
+    ids_a, ids_b = set(), set()
+    for k, (pts, det, (a, b)) in enumerate(frames):
+        tracks = [t for t in tr.step(k * DT_NS, pts, det) if t.status != "tentative"]
+        ids_a |= {t.track_id for t in tracks if np.linalg.norm(t.position - a) < 0.6}
+        ids_b |= {t.track_id for t in tracks if np.linalg.norm(t.position - b) < 0.6}
+    assert len(ids_a) == 1 and len(ids_b) == 1 and ids_a != ids_b
+
+
+def test_gated_assignment_by_hand():
+    cost = np.array([[1.0, 2.0, np.inf],
+                     [0.5, 9.0, 3.0]])
+    pairs, rows, cols = gated_assignment(cost, gate=5.0)
+    assert sorted(pairs) == [(0, 1), (1, 0)] and rows == [] and cols == [2]
+    # the cheapest pair (1, 0) blocks row 0's only allowed pair when the gate is tight
+    pairs, rows, cols = gated_assignment(np.array([[1.0, 9.0], [0.5, 9.0]]), gate=5.0)
+    assert pairs == [(1, 0)] and rows == [0] and cols == [1]
+    # more pairs beat a cheaper single pair
+    pairs, _, _ = gated_assignment(np.array([[1.0, 4.0], [0.1, np.inf]]), gate=5.0)
+    assert sorted(pairs) == [(0, 1), (1, 0)]
+    assert gated_assignment(np.zeros((0, 3)), 1.0) == ([], [], [0, 1, 2])
+
+
+def test_lifecycle_rules_by_hand():
+    lc = Lifecycle(confirm_hits=2, confirm_window=3, max_coast_s=1.0)
+    assert lc.confirms([True, False, True]) and not lc.confirms([True, False])
+    assert lc.drops_tentative([False, False]) and not lc.drops_tentative([True, False])
+    assert lc.drops_coasting(1.01) and not lc.drops_coasting(1.0)
+    with pytest.raises(ValueError, match="confirm_hits"):
+        Lifecycle(confirm_hits=4, confirm_window=3)
+
+
+def test_frames_out_of_order_are_refused():
+    scene = _canopy_pass(frames=2)
+    tr = _tracker(NCVFilter())
+    tr.step(DT_NS, scene[0][0], scene[0][1])
+    with pytest.raises(ValueError, match="time order"):
+        tr.step(DT_NS, scene[1][0], scene[1][1])
