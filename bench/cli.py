@@ -16,10 +16,6 @@ from skyscan.errors import NotAvailableError, SkyscanError
 from skyscan.version import FORMAT_VERSION, __version__
 
 _PENDING = {
-    "run": "running methods (skyscan.methods and the run harness)",
-    "evaluate": "evaluation (skyscan.metrics)",
-    "bench": "benchmark suites",
-    "leaderboard": "leaderboards",
     "view": "the Rerun viewer and .rrd export",
 }
 
@@ -117,27 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("methods", parents=[common], help="list registered methods")
     m.set_defaults(func=_cmd_methods)
 
-    r = sub.add_parser("run", parents=[common], help="run a method over a dataset")
-    r.add_argument("method")
-    r.add_argument("--dataset", required=True, type=Path)
-    r.add_argument("--out", required=True, type=Path)
-    r.set_defaults(func=_not_yet)
+    from .commands import add_bench_commands  # run, evaluate, bench, leaderboard
 
-    e = sub.add_parser("evaluate", parents=[common], help="score a run folder")
-    e.add_argument("run_dir", type=Path)
-    e.set_defaults(func=_not_yet)
-
-    b = sub.add_parser("bench", parents=[common], help="run a frozen suite")
-    b.add_argument("suite")
-    b.add_argument("--out", required=True, type=Path)
-    b.add_argument("--methods", nargs="*")
-    b.add_argument("--executor", choices=["local", "ray"], default="local")
-    b.set_defaults(func=_not_yet)
-
-    lb = sub.add_parser("leaderboard", parents=[common], help="render a suite's results")
-    lb.add_argument("results_dir", type=Path)
-    lb.add_argument("--out", required=True, type=Path)
-    lb.set_defaults(func=_not_yet)
+    add_bench_commands(sub, common)
 
     vw = sub.add_parser("view", parents=[common], help="open a dataset (and a run) in Rerun")
     vw.add_argument("path", type=Path)

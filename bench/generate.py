@@ -11,6 +11,7 @@ from skyscan.errors import ConfigError
 from ..generators.dataset import generate_dataset
 from ..generators.presets import resolve
 
+from .executors import make_executor
 from .progress import progress
 
 
@@ -34,7 +35,8 @@ def run_generate(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         manifest = generate_dataset(cfg, args.out, preset=preset, mode=mode, workers=args.workers,
-                                    executor=args.executor, on_progress=on_progress)
+                                    executor=make_executor(args.executor, args.address),
+                                    on_progress=on_progress)
     finally:
         bar.close()
     dt = time.perf_counter() - t0

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import pickle
 import platform
 import shutil
 import socket
@@ -34,7 +35,7 @@ import yaml
 
 from skyscan.errors import SkyscanError
 from skyscan.format import Dataset
-from skyscan.format.atomic import write_text
+from skyscan.format.atomic import commit, temp_path, write_text
 from skyscan.format.predictions import PREDICTIONS_DIR, PredictionsInfo, PredictionsWriter
 from skyscan.frame import Frame
 from skyscan.registry import methods as registry
@@ -81,6 +82,9 @@ class RunSpec:
         Default: the training dataset's ``train`` split (none if it has no such split).
     protocol : dict
         Recorded in ``run.yaml`` for evaluation (e.g. the suite's match threshold).
+    fit_cache : Path, optional
+        A folder of fitted methods (pickles) keyed by method, parameters, seed and training data, so
+        a suite fits a method once for the tasks that train it alike. Only skyscan writes it.
     """
 
     method: str
@@ -92,6 +96,7 @@ class RunSpec:
     train_dataset: Path | None = None
     train_sequences: tuple[str, ...] | None = None
     protocol: dict = field(default_factory=dict)
+    fit_cache: Path | None = None
 
 
 class SequenceFrames:
@@ -175,6 +180,37 @@ def build_method(name: str, params: dict, seed: int | None) -> Any:
     return method
 
 
+def fit_key(method: str, params: dict, train_sha256: str, train_ids: list[str]) -> str:
+    """What identifies a fit: method, parameters, training data and sequences."""
+    doc = yaml.safe_dump({"method": method, "params": plain(params), "train": train_sha256,
+                          "sequences": list(train_ids)}, sort_keys=True)
+    return hashlib.sha256(doc.encode()).hexdigest()[:32]
+
+
+def load_fitted(cache: Path | None, key: str) -> Any | None:
+    """The fitted method saved under ``key``, or None. The cache holds only skyscan's own pickles."""
+    if cache is None or not (Path(cache) / f"{key}.pkl").is_file():
+        return None
+    with open(Path(cache) / f"{key}.pkl", "rb") as f:
+        return pickle.load(f)
+
+
+def save_fitted(cache: Path | None, key: str, method: Any) -> None:
+    """Pickle a fitted method under ``key`` (atomically); a method that does not pickle is refit."""
+    if cache is None:
+        return
+    Path(cache).mkdir(parents=True, exist_ok=True)
+    path = Path(cache) / f"{key}.pkl"
+    tmp = temp_path(path)
+    try:
+        with open(tmp, "wb") as f:
+            pickle.dump(method, f, protocol=pickle.HIGHEST_PROTOCOL)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        tmp.unlink(missing_ok=True)
+        return
+    commit(tmp, path)
+
+
 def check_result(result: Any, frame: Frame, where: str) -> FrameResult:
     if not isinstance(result, FrameResult):
         raise RunError(f"{where}: step returned {type(result).__name__}, not a FrameResult")
@@ -219,15 +255,21 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
     started = datetime.now(timezone.utc)
     reg = registry.get(spec.method)
 
-    # 1. build and fit
+    # 1. build and fit (or take the same fit from the cache)
     method = build_method(spec.method, dict(spec.params), spec.seed)
+    key = fit_key(spec.method, method.get_params(), dataset_sha256(train_ds), train_ids)
     t0 = time.perf_counter()
-    try:
-        method.fit(SequenceFrames(train_ds, train_ids))
-    except SkyscanError:
-        raise
-    except Exception as e:
-        raise RunError(f"{spec.method}: fit failed: {type(e).__name__}: {e}") from e
+    cached = load_fitted(spec.fit_cache, key)
+    if cached is not None:
+        method = cached
+    else:
+        try:
+            method.fit(SequenceFrames(train_ds, train_ids))
+        except SkyscanError:
+            raise
+        except Exception as e:
+            raise RunError(f"{spec.method}: fit failed: {type(e).__name__}: {e}") from e
+        save_fitted(spec.fit_cache, key, method)
     fit_s = time.perf_counter() - t0
 
     # 2. every test sequence, frame by frame
@@ -268,7 +310,8 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
         "method": {"name": spec.method, "version": method_version(reg.factory), "source": reg.source,
                    "params": plain(method.get_params())},
         "dataset": {**dataset_record(test_ds), "sequences": test_ids},
-        "train": {**dataset_record(train_ds), "sequences": train_ids, "fit_s": round(fit_s, 3)},
+        "train": {**dataset_record(train_ds), "sequences": train_ids, "fit_s": round(fit_s, 3),
+                  "fit_key": key, "fit_cached": cached is not None},
         "seeds": {"method": spec.seed, "dataset": test_ds.manifest.seed,
                   "train_dataset": train_ds.manifest.seed},
         "protocol": plain(spec.protocol),

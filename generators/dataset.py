@@ -13,11 +13,12 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from skyscan.config import config_sha256, dump_yaml, to_dict
-from skyscan.errors import DatasetExistsError, NotAvailableError, SkyscanError
+from skyscan.errors import DatasetExistsError, SkyscanError
 from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecord, SequenceWriter, \
     load_manifest
 from skyscan.frame import SequenceInfo
@@ -84,7 +85,7 @@ def write_job(job: SequenceJob) -> SequenceRecord:
 
 
 def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode: str = "new",
-                     workers: int | None = None, executor: str = "local",
+                     workers: int | None = None, executor: Any = None,
                      on_progress: Callable[[int, int], None] | None = None) -> Manifest:
     """Write the dataset ``cfg`` describes to ``out`` and return its manifest.
 
@@ -94,12 +95,13 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
         See :class:`skyscan.format.DatasetWriter`.
     workers : int, optional
         Processes; default the machine's cores. 1 runs in this process.
+    executor : optional
+        Where the sequences are written: an object whose ``pool(workers)`` is a context manager
+        with ``submit(fn, *args) -> Future`` (``skyscan.bench.executors``: local or Ray); default a
+        local process pool. The files do not depend on it.
     on_progress : callable(done, total), optional
         Called after every sequence (including those kept from an interrupted run).
     """
-    if executor != "local":
-        raise NotAvailableError(f"executor {executor!r} is not available yet (it lands with the bench "
-                                "issue); use --executor local")
     config_yaml = dump_yaml(cfg)
     digest = config_sha256(cfg)
     if mode == "resume" and (Path(out) / MANIFEST_NAME).is_file():
@@ -134,7 +136,8 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
             if on_progress:
                 on_progress(done, total)
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        pool_cm = executor.pool(workers) if executor is not None else ProcessPoolExecutor(workers)
+        with pool_cm as pool:
             pending = set()
             queue = iter(jobs)
             for job in queue:  # keep a bounded number in flight, so an interrupt loses little

@@ -1,0 +1,234 @@
+"""``skyscan leaderboard RESULTS_DIR --out leaderboards/SUITE``: a suite's results as a report.
+
+Writes, from the ``metrics.json`` and ``job.json`` of every run of a ``skyscan bench`` folder:
+
+- ``results.json``: per task, the columns in the suite's fixed order and one row per method (mean,
+  95 % interval, number of runs, direction, unit), ranked;
+- ``README.md``: the ranked tables with direction markers (↑ higher is better, ↓ lower) and
+  mean ± interval, failed methods with their error, and the run metadata;
+- ``index.html``: one static page (no server, no external script): sortable tables, ROC curves,
+  tracking plots and timing bars, drawn from the same data;
+- ``meta.json``: hardware, versions, dataset hashes, dates.
+
+The interval is a Student-t 95 % interval of the mean over a method's runs (shuffles or seeds);
+with a single run it is the metric's own interval where it declares one (a bootstrap), else none.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy import stats
+
+from skyscan.config import from_dict
+from skyscan.errors import SkyscanError
+from skyscan.format.atomic import write_text
+from skyscan.version import __version__
+
+from .jobs import JOB_FILE
+from .run import plain
+from .suites import Suite
+
+ARROW = {"higher": "↑", "lower": "↓"}
+
+
+class LeaderboardError(SkyscanError):
+    """A results folder is not the output of ``skyscan bench``."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    mean: float | None
+    interval: float | None
+    n: int
+    direction: str | None
+    unit: str | None
+
+
+def summarize(values: list[float], own_interval: list | None) -> tuple[float | None, float | None]:
+    """Mean and 95 % half-width over runs (see the module docstring)."""
+    v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=np.float64)
+    if v.size == 0:
+        return None, None
+    mean = float(v.mean())
+    if v.size >= 2:
+        half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+        return mean, half
+    if own_interval and all(x is not None for x in own_interval):
+        lo, hi = own_interval
+        return mean, float((hi - lo) / 2)
+    return mean, None
+
+
+def _lookup(metrics: dict, column: str) -> dict | None:
+    section, name = column.split(".", 1)
+    entry = (metrics.get(section) or {}).get(name)
+    return entry if isinstance(entry, dict) and "value" in entry else None
+
+
+def collect(results_dir: Path) -> dict:
+    """Everything the report shows, as plain data (this is ``results.json`` plus curves)."""
+    results_dir = Path(results_dir)
+    suite_file, record_file = results_dir / "suite.yaml", results_dir / "suite.json"
+    if not suite_file.is_file() or not record_file.is_file():
+        raise LeaderboardError(f"{results_dir}: no suite.yaml/suite.json; not a 'skyscan bench' results "
+                               "folder")
+    suite = from_dict(Suite, yaml.safe_load(suite_file.read_text()), source=str(suite_file))
+    record = json.loads(record_file.read_text())
+    tasks, curves, datasets, hosts, dates = [], {}, {}, {}, []
+    for task in suite.tasks:
+        rows = []
+        task_dir = results_dir / "runs" / task.name
+        for mdir in sorted(p for p in task_dir.iterdir() if p.is_dir()) if task_dir.is_dir() else []:
+            runs = sorted(p for p in mdir.iterdir() if (p / JOB_FILE).is_file())
+            if not runs:
+                continue
+            jobs = [json.loads((p / JOB_FILE).read_text()) for p in runs]
+            done = [p for p, j in zip(runs, jobs) if j["status"] == "done"]
+            metrics = [json.loads((p / "metrics.json").read_text()) for p in done]
+            errors = sorted({j["error"] for j in jobs if j["status"] != "done"})
+            cells = {}
+            for col in task.columns:
+                entries = [_lookup(m, col) for m in metrics]
+                present = [e for e in entries if e is not None]
+                mean, half = summarize([e["value"] for e in present],
+                                       present[0].get("interval") if len(present) == 1 else None)
+                cells[col] = Cell(mean, half, len([e for e in present if e["value"] is not None]),
+                                  present[0]["direction"] if present else None,
+                                  present[0]["unit"] if present else None)
+            first = metrics[0]["meta"] if metrics else {}
+            for m in metrics:
+                d = m["meta"]["dataset"]
+                datasets[d["sha256"]] = {k: d[k] for k in ("name", "dataset_version", "preset", "seed",
+                                                           "sha256")}
+                hosts[json.dumps(m["meta"].get("host"), sort_keys=True)] = m["meta"].get("host")
+                dates.append(m["meta"]["run"]["finished"])
+            rows.append({"method": mdir.name,
+                         "version": first.get("method", {}).get("version"),
+                         "params": first.get("method", {}).get("params"),
+                         "runs": len(runs), "failed": len(runs) - len(done), "errors": errors,
+                         "cells": cells})
+            if metrics:
+                curves.setdefault(task.name, {})[mdir.name] = metrics[0].get("curves", {})
+        rank_dir = None
+        for r in rows:
+            c = r["cells"][task.rank_by]
+            rank_dir = rank_dir or c.direction
+        sign = -1.0 if (rank_dir or "higher") == "higher" else 1.0
+        rows.sort(key=lambda r: (r["cells"][task.rank_by].mean is None,
+                                 sign * (r["cells"][task.rank_by].mean or 0.0), r["method"]))
+        for i, r in enumerate(rows):
+            r["rank"] = i + 1 if r["cells"][task.rank_by].mean is not None else None
+        tasks.append({"name": task.name, "title": task.title, "rank_by": task.rank_by,
+                      "columns": list(task.columns), "rows": rows})
+    meta = {"suite": suite.suite, "suite_version": suite.version, "suite_sha256": record["sha256"],
+            "frozen": record["frozen"], "description": suite.description,
+            "skyscan_version": __version__, "datasets": list(datasets.values()),
+            "hardware": list(hosts.values()),
+            "runs_finished": [min(dates), max(dates)] if dates else None}
+    return {"meta": meta, "tasks": tasks, "curves": curves}
+
+
+def results_json(data: dict) -> dict:
+    """``results.json``: per task the fixed columns and the ranked rows, values in column order."""
+    out_tasks = []
+    for t in data["tasks"]:
+        rows = []
+        for r in t["rows"]:
+            values = {c: {"mean": r["cells"][c].mean, "interval_95": r["cells"][c].interval,
+                          "n": r["cells"][c].n, "direction": r["cells"][c].direction,
+                          "unit": r["cells"][c].unit} for c in t["columns"]}
+            rows.append({"rank": r["rank"], "method": r["method"], "version": r["version"],
+                         "runs": r["runs"], "failed": r["failed"], "errors": r["errors"],
+                         "values": values})
+        out_tasks.append({"name": t["name"], "title": t["title"], "rank_by": t["rank_by"],
+                          "columns": ["rank", "method", *t["columns"]], "rows": rows})
+    return plain({"meta": data["meta"], "tasks": out_tasks})
+
+
+def fmt(cell: Cell) -> str:
+    if cell.mean is None:
+        return "—"
+    digits = 3 if abs(cell.mean) < 10 else 1
+    text = f"{cell.mean:.{digits}f}"
+    if cell.interval is not None:
+        text += f" ± {cell.interval:.{digits}f}"
+    return text
+
+
+def header(col: str, cells: list[Cell]) -> str:
+    direction = next((c.direction for c in cells if c.direction), None)
+    unit = next((c.unit for c in cells if c.unit), None)
+    unit_txt = f" [{unit}]" if unit and unit not in ("1", "-") else ""
+    return f"{col.split('.', 1)[1]}{unit_txt} {ARROW.get(direction, '')}".strip()
+
+
+def markdown_table(task: dict) -> str:
+    cols = task["columns"]
+    heads = [header(c, [r["cells"][c] for r in task["rows"]]) for c in cols]
+    lines = ["| # | method | runs | " + " | ".join(heads) + " |",
+             "|---:|---|---:|" + "---:|" * len(cols)]
+    for r in task["rows"]:
+        runs = f"{r['runs'] - r['failed']}/{r['runs']}"
+        lines.append(f"| {r['rank'] or '—'} | {r['method']} | {runs} | "
+                     + " | ".join(fmt(r["cells"][c]) for c in cols) + " |")
+    return "\n".join(lines)
+
+
+def markdown(data: dict) -> str:
+    m = data["meta"]
+    out = [f"# Leaderboard: {m['suite']} v{m['suite_version']}", "", m["description"], "",
+           f"Suite file sha256 `{m['suite_sha256'][:16]}…`{'' if m['frozen'] else ' (not frozen: a draft)'};"
+           f" skyscan {m['skyscan_version']}. Regenerate with `skyscan bench {m['suite']} --out DIR` and "
+           f"`skyscan leaderboard DIR --out leaderboards/{m['suite']}`. The same numbers, sortable and "
+           "with curves: [index.html](index.html); machine-readable: [results.json](results.json).", "",
+           "↑: higher is better, ↓: lower is better. Values are the mean over a method's runs ± the "
+           "95 % interval of the mean (Student t over shuffles or seeds; a single run shows the "
+           "metric's own interval where it has one). Timings are wall times on the machine below.", ""]
+    for t in data["tasks"]:
+        rank = t["rank_by"]
+        out += [f"## {t['title']}", "", f"Ranked by **{rank}**.", "", markdown_table(t), ""]
+        for r in t["rows"]:
+            for e in r["errors"]:
+                out.append(f"- **{r['method']} failed**: `{e[:300]}`")
+        out.append("")
+    out += ["## Run metadata", ""]
+    for h in m["hardware"]:
+        if h:
+            out.append(f"- host: {h.get('cpu')} ({h.get('cpu_count')} cores), {h.get('platform')}, "
+                       f"Python {h.get('python')}, NumPy {h.get('numpy')}")
+    for d in m["datasets"]:
+        out.append(f"- dataset {d['name']} v{d['dataset_version']} (preset {d['preset']}, seed "
+                   f"{d['seed']}): sha256 `{d['sha256']}`")
+    if m["runs_finished"]:
+        out.append(f"- runs finished {m['runs_finished'][0]} – {m['runs_finished'][1]} (UTC)")
+    return "\n".join(out) + "\n"
+
+
+def html_page(data: dict, results: dict) -> str:
+    template = resources.files("skyscan.bench").joinpath("leaderboard.html").read_text()
+    payload = {"results": results, "curves": plain(data["curves"])}
+    blob = json.dumps(payload, allow_nan=False).replace("</", "<\\/")
+    return (template.replace("{{TITLE}}", html.escape(f"skyscan leaderboard: {data['meta']['suite']} "
+                                                       f"v{data['meta']['suite_version']}"))
+            .replace("{{DATA}}", blob))
+
+
+def write_leaderboard(results_dir: Path, out: Path) -> dict:
+    """Write README.md, index.html, results.json and meta.json into ``out``; return the data."""
+    data = collect(results_dir)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    res = results_json(data)
+    write_text(out / "results.json", json.dumps(res, indent=1, allow_nan=False) + "\n")
+    write_text(out / "meta.json", json.dumps(plain(data["meta"]), indent=1) + "\n")
+    write_text(out / "README.md", markdown(data))
+    write_text(out / "index.html", html_page(data, res))
+    return data
