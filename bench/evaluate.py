@@ -24,10 +24,11 @@ from skyscan.errors import SkyscanError
 from skyscan.format import Dataset
 from skyscan.format.atomic import write_text
 from skyscan.format.predictions import PREDICTIONS_DIR, read_predictions
-from skyscan.taxonomy import DRONE_ID, class_by_id
+from skyscan.taxonomy import CLASSES, DRONE_ID, class_by_id
 from skyscan.version import __version__
 
-from .run import TIMINGS_FILE, load_run, plain
+from ..methods.samples import label_clusters
+from .run import TIMINGS_FILE, dataset_sha256, load_run, plain
 
 METRICS_FILE = "metrics.json"
 TABLES_DIR = "tables"
@@ -35,7 +36,8 @@ METRICS_SCHEMA = "skyscan.metrics/1"
 
 #: Protocol defaults (a suite overrides them through ``run.yaml``'s protocol block).
 DEFAULT_PROTOCOL = {"match_threshold_m": 1.0, "min_points": 5, "sensor_rate_hz": 10.0,
-                    "range_bins_m": [0.0, 10.0, 20.0, 30.0, 50.0, 120.0]}
+                    "range_bins_m": [0.0, 10.0, 20.0, 30.0, 50.0, 120.0],
+                    "track_statuses": ["confirmed", "coasting"]}
 
 
 class EvaluationError(SkyscanError):
@@ -55,6 +57,7 @@ class SequenceTruth:
         ``num_points`` int (K,) per frame (every labelled object, seen or not).
     tracks : list of F dicts
         ``track_id`` int (T,), ``position`` float (T, 3) m world, ``status`` str (T,).
+    xyz : list of F float32 arrays (N_f, 3), m, sensor frame
     point_instance, point_class, clusters : list of F arrays (N_f,)
         Per point: ground-truth instance (0 = none), its class, and the predicted cluster (-1 = none).
     """
@@ -63,6 +66,7 @@ class SequenceTruth:
     timestamps_ns: np.ndarray
     gt: list[dict] = field(default_factory=list)
     tracks: list[dict] = field(default_factory=list)
+    xyz: list[np.ndarray] = field(default_factory=list)
     point_instance: list[np.ndarray] = field(default_factory=list)
     point_class: list[np.ndarray] = field(default_factory=list)
     clusters: list[np.ndarray] = field(default_factory=list)
@@ -106,26 +110,6 @@ def metric(value: float, direction: str, unit: str, **extra) -> dict:
             **plain(extra)}
 
 
-def majority_instance(instance: np.ndarray, clusters: np.ndarray, m: int) -> np.ndarray:
-    """uint32 (m,): the ground-truth instance most points of each cluster 0 .. m-1 belong to.
-
-    Ties go to the smaller instance id; instance 0 (no object) takes part, so a cluster that is
-    mostly unlabelled points is clutter.
-    """
-    out = np.zeros(m, dtype=np.uint32)
-    inside = clusters >= 0
-    if m == 0 or not inside.any():
-        return out
-    pairs = np.stack([clusters[inside].astype(np.int64), instance[inside].astype(np.int64)], axis=1)
-    uniq, counts = np.unique(pairs, axis=0, return_counts=True)
-    # per cluster: the highest count, smallest instance first (np.unique sorts by cluster, instance)
-    order = np.lexsort((uniq[:, 1], -counts, uniq[:, 0]))
-    uniq = uniq[order]
-    first = np.r_[True, uniq[1:, 0] != uniq[:-1, 0]]
-    out[uniq[first, 0]] = uniq[first, 1]
-    return out
-
-
 def gather(run: dict, dataset: Dataset, run_dir: Path) -> tuple[pd.DataFrame, list[SequenceTruth]]:
     """Read every test sequence and its predictions side by side."""
     rows: list[pd.DataFrame] = []
@@ -143,16 +127,14 @@ def gather(run: dict, dataset: Dataset, run_dir: Path) -> tuple[pd.DataFrame, li
                 raise EvaluationError(f"{path}: frame {i} has {len(result.clusters)} cluster ids for "
                                       f"{len(pts)} points")
             det = result.detections
-            inst = majority_instance(pts.instance, result.clusters, len(det))
-            cls_of = {o.track_id: o.class_id for o in frame.objects}
-            classes = np.array([cls_of.get(int(k), 0) for k in inst], dtype=np.int64)
+            lab = label_clusters(result.clusters, pts.instance, pts.class_id)
             rows.append(pd.DataFrame({
                 "sequence": sid, "frame": i, "cluster": np.arange(len(det)),
                 "score": det.score.astype(np.float64), "num_points": det.num_points,
                 "range_m": np.linalg.norm(det.center.astype(np.float64), axis=1),
-                "instance": inst.astype(np.int64),
-                "class": [class_by_id(int(c)).name for c in classes],
-                "is_drone": classes == DRONE_ID}))
+                "instance": lab.instance, "purity": lab.purity,
+                "class": [class_by_id(int(c)).name for c in lab.class_id],
+                "is_drone": lab.is_drone}))
             pose = np.asarray(frame.sensor_pose, np.float64)
             centers = np.array([o.center for o in frame.objects], np.float64).reshape(-1, 3)
             truth.gt.append({
@@ -164,12 +146,13 @@ def gather(run: dict, dataset: Dataset, run_dir: Path) -> tuple[pd.DataFrame, li
                 "track_id": np.array([t.track_id for t in result.tracks], np.int64),
                 "position": np.array([t.position for t in result.tracks], np.float64).reshape(-1, 3),
                 "status": np.array([t.status for t in result.tracks], dtype=object)})
+            truth.xyz.append(pts.xyz)
             truth.point_instance.append(pts.instance)
             truth.point_class.append(pts.class_id)
             truth.clusters.append(result.clusters)
         sequences.append(truth)
-    columns = ["sequence", "frame", "cluster", "score", "num_points", "range_m", "instance", "class",
-               "is_drone"]
+    columns = ["sequence", "frame", "cluster", "score", "num_points", "range_m", "instance", "purity",
+               "class", "is_drone"]
     samples = pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(columns=columns)
     return samples[columns], sequences
 
@@ -192,8 +175,98 @@ def timing_section(inputs: EvalInputs) -> SectionResult | None:
     return SectionResult(metrics, {"timing_per_sequence": per_seq}, {"stage_p50_ms": stage_p50})
 
 
+def _tracking_frames(seq: SequenceTruth, protocol: dict) -> list:
+    from ..metrics.tracking import TrackingFrame
+
+    statuses = set(protocol["track_statuses"])
+    frames = []
+    for t, gt, tr in zip(seq.timestamps_ns, seq.gt, seq.tracks):
+        drone = gt["class_id"] == DRONE_ID
+        keep = np.array([s in statuses for s in tr["status"]], dtype=bool)
+        frames.append(TrackingFrame(
+            timestamp_ns=int(t), gt_ids=gt["track_id"][drone], gt_positions=gt["center_world"][drone],
+            gt_hidden=gt["num_points"][drone] < protocol["min_points"],
+            pred_ids=tr["track_id"][keep], pred_positions=tr["position"][keep]))
+    return frames
+
+
+def _trajectory(seq: SequenceTruth) -> dict:
+    """Top-view paths (x, y in m, world) of the drones and tracks of one sequence, for plots."""
+    gt: dict[str, list] = {}
+    pred: dict[str, list] = {}
+    for g, tr in zip(seq.gt, seq.tracks):
+        for k in np.flatnonzero(g["class_id"] == DRONE_ID):
+            gt.setdefault(str(g["track_id"][k]), []).append(g["center_world"][k, :2].round(3).tolist())
+        for k, tid in enumerate(tr["track_id"]):
+            pred.setdefault(str(tid), []).append(tr["position"][k, :2].round(3).tolist())
+    return {"sequence": seq.sequence_id, "gt": gt, "pred": pred}
+
+
+def tracking_section(inputs: EvalInputs) -> SectionResult | None:
+    """Continuity and MOT scores over the multi-frame sequences with drones (skyscan.metrics.tracking).
+
+    Not applicable when the method reports no track at all (a detector) or no sequence has drones.
+    """
+    from ..metrics import tracking
+
+    seqs = [s for s in inputs.sequences if len(s.timestamps_ns) >= 2
+            and any((g["class_id"] == DRONE_ID).any() for g in s.gt)]
+    if not seqs or not any(len(t["track_id"]) for s in inputs.sequences for t in s.tracks):
+        return None
+    scores, rows = [], []
+    for seq in seqs:
+        sc = tracking.evaluate_sequence(_tracking_frames(seq, inputs.protocol),
+                                        threshold_m=inputs.protocol["match_threshold_m"])
+        scores.append(sc)
+        rows.append({"sequence": seq.sequence_id, "frames": len(seq.timestamps_ns),
+                     **tracking.summarize(sc)})
+    total = tracking.summarize(scores)
+    metrics = {}
+    for name, (direction, unit, aggregation) in tracking.METRICS.items():
+        metrics[name] = metric(total[name], direction if direction in ("higher", "lower") else "none",
+                               unit, aggregation=aggregation)
+    metrics["sequences"] = metric(len(seqs), "none", "-")
+    return SectionResult(metrics, {"tracking_per_sequence": pd.DataFrame(rows)},
+                         {"trajectory": _trajectory(seqs[0])})
+
+
+def segmentation_section(inputs: EvalInputs) -> SectionResult | None:
+    """Under/over-segmentation and panoptic quality of the clusters (skyscan.metrics.segmentation)."""
+    from ..metrics import segmentation
+
+    per_seq, parts = [], []
+    names = {c.id: c.name for c in CLASSES}
+    bins = tuple(inputs.protocol["range_bins_m"])
+    for seq in inputs.sequences:
+        outs = [segmentation.match_instances(c, i, k, x) for c, i, k, x in
+                zip(seq.clusters, seq.point_instance, seq.point_class, seq.xyz)]
+        o = segmentation.InstanceOutcomes.concat(outs)
+        parts.append(o)
+        per_seq.append({"sequence": seq.sequence_id, **segmentation.summarise(
+            o, names, bins, min_points=inputs.protocol["min_points"])["all"]})
+    res = segmentation.summarise(segmentation.InstanceOutcomes.concat(parts), names, bins,
+                                 min_points=inputs.protocol["min_points"])
+    metrics = {}
+    for name, value in res["all"].items():
+        if name.endswith("_rate"):
+            metrics[name] = metric(value if value is not None else np.nan, "lower", "1")
+        elif name in ("pq", "sq", "rq"):
+            metrics[name] = metric(value if value is not None else np.nan, "higher", "1")
+        else:
+            metrics[name] = metric(value, "none", "-")
+    drone = res["per_class"].get("drone")
+    if drone:
+        for name in ("pq", "under_rate", "over_rate", "missed_rate"):
+            if drone[name] is not None:
+                metrics[f"drone_{name}"] = metric(drone[name], "higher" if name == "pq" else "lower", "1")
+    return SectionResult(metrics, {"segmentation_per_sequence": pd.DataFrame(per_seq)},
+                         {"per_class": res["per_class"], "per_range": res["per_range"]})
+
+
 #: (section name, metrics module it needs, function). Sections run in this order.
 SECTIONS: list[tuple[str, str, Callable[[EvalInputs], SectionResult | None]]] = [
+    ("segmentation", "skyscan.metrics.segmentation", segmentation_section),
+    ("tracking", "skyscan.metrics.tracking", tracking_section),
     ("timing", "skyscan.metrics.timing", timing_section),
 ]
 
@@ -216,8 +289,6 @@ def evaluate_run(run_dir: Path, dataset: Path | None = None) -> dict:
     run_dir = Path(run_dir)
     run = load_run(run_dir)
     ds = Dataset(dataset or run["dataset"]["path"])
-    from .run import dataset_sha256
-
     if dataset_sha256(ds) != run["dataset"]["sha256"]:
         raise EvaluationError(f"{ds.root}: is not the dataset {run_dir} ran on (sha256 "
                               f"{dataset_sha256(ds)[:12]}…, the run says {run['dataset']['sha256'][:12]}…)")

@@ -69,3 +69,21 @@ def write_dataset(root: Path, n_sequences: int = 2, n_frames: int = 3, n_points:
 @pytest.fixture
 def dataset(tmp_path: Path) -> Path:
     return write_dataset(tmp_path / "ds")
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory) -> Path:
+    """The ``tiny`` preset, generated once per session (a real dataset, a few seconds)."""
+    from bench_helpers import generate_tiny
+
+    return generate_tiny(tmp_path_factory.mktemp("tiny") / "tiny")
+
+
+@pytest.fixture
+def test_methods():
+    """Register the bench tests' own methods (test-oracle, test-crashes, test-wrong-length)."""
+    from bench_helpers import register_test_methods, unregister_test_methods
+
+    register_test_methods()
+    yield
+    unregister_test_methods()

@@ -1,0 +1,105 @@
+"""predictions/<sequence>.mcap: round trip, Foxglove boxes, atomic writes, clear errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from mcap.reader import make_reader
+
+from skyscan.errors import FormatError
+from skyscan.format.predictions import (
+    DETECTIONS_TOPIC,
+    TRACK_BOXES_TOPIC,
+    TRACKS_TOPIC,
+    PredictionsInfo,
+    PredictionsWriter,
+    read_predictions,
+)
+from skyscan.results import Detections, FrameResult, TrackState
+
+
+def _result(t: int, n_points: int, seed: int) -> FrameResult:
+    rng = np.random.default_rng(seed)
+    m = 3
+    clusters = rng.integers(-1, m, n_points).astype(np.int32)
+    det = Detections(center=rng.normal(0, 10, (m, 3)).astype(np.float32),
+                     extent=rng.random((m, 3)).astype(np.float32),
+                     num_points=np.bincount(clusters[clusters >= 0], minlength=m).astype(np.int32),
+                     score=rng.random(m).astype(np.float32))
+    cov = np.diag([0.04, 0.09, 0.01, 1.0, 1.0, 1.0])
+    tracks = (TrackState(7, np.array([1.5, -2.0, 3.25]), np.array([4.0, 0.0, 0.0]), cov, "confirmed", 0.9),
+              TrackState(9, np.array([10.0, 0.0, 1.0]), np.zeros(3), np.eye(6), "coasting", 0.2))
+    return FrameResult(t, clusters, det, tracks, {"segment": 0.01})
+
+
+def test_round_trip_is_exact(tmp_path: Path):
+    path = tmp_path / "seq.mcap"
+    results = [_result(1_000 + 100 * i, 50 + i, i) for i in range(4)]
+    with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
+        for r in results:
+            w.write(r)
+    info, back = read_predictions(path)
+    assert info.sequence_id == "seq" and info.method == "m"
+    assert len(back) == 4
+    for a, b in zip(results, back):
+        assert a.timestamp_ns == b.timestamp_ns
+        assert b.clusters.dtype == np.int32 and np.array_equal(a.clusters, b.clusters)
+        for k in ("center", "extent", "num_points", "score"):
+            x, y = getattr(a.detections, k), getattr(b.detections, k)
+            assert x.dtype == y.dtype and np.array_equal(x, y)
+        assert [t.track_id for t in b.tracks] == [7, 9]
+        assert np.array_equal(b.tracks[0].position, [1.5, -2.0, 3.25])
+        assert np.array_equal(b.tracks[0].covariance, a.tracks[0].covariance)
+        assert b.tracks[1].status == "coasting"
+        assert b.timings == {}  # timings live in timings.csv, so predictions are reproducible
+
+
+def test_boxes_are_foxglove_scene_updates_in_the_world_frame(tmp_path: Path):
+    path = tmp_path / "seq.mcap"
+    with PredictionsWriter(path, PredictionsInfo("seq", "m"), box_lifetime_ns=150_000_000) as w:
+        w.write(_result(5_000_000_000, 10, 0))
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        topics = {c.topic: (s.name, c.message_encoding) for c in reader.get_summary().channels.values()
+                  for s in [reader.get_summary().schemas[c.schema_id]]}
+        assert topics[TRACK_BOXES_TOPIC] == ("foxglove.SceneUpdate", "protobuf")
+        assert topics[DETECTIONS_TOPIC][1] == topics[TRACKS_TOPIC][1] == "json"
+        (_, _, msg), = reader.iter_messages(topics=[TRACK_BOXES_TOPIC])
+    update = SceneUpdate.FromString(msg.data)
+    assert msg.log_time == 5_000_000_000
+    assert [e.id for e in update.entities] == ["track-7", "track-9"]
+    e = update.entities[0]
+    assert e.frame_id == "world" and e.lifetime.nanos == 150_000_000
+    p = e.cubes[0].pose.position
+    assert (p.x, p.y, p.z) == (1.5, -2.0, 3.25)
+    # 4 sigma wide, clipped to [0.3, 3] m: sigma 0.2, 0.3, 0.1 m -> 0.8, 1.2, 0.4 m
+    s = e.cubes[0].size
+    assert (round(s.x, 6), round(s.y, 6), round(s.z, 6)) == (0.8, 1.2, 0.4)
+
+
+def test_a_failed_write_leaves_no_file(tmp_path: Path):
+    path = tmp_path / "seq.mcap"
+    with pytest.raises(ValueError, match="increase"):
+        with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
+            w.write(_result(200, 5, 0))
+            w.write(_result(100, 5, 1))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_files_are_one_clear_error(tmp_path: Path, dataset: Path):
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not mcap at all")
+    with pytest.raises(FormatError, match="not an MCAP file"):
+        read_predictions(junk)
+    good = tmp_path / "seq.mcap"
+    with PredictionsWriter(good, PredictionsInfo("seq", "m")) as w:
+        w.write(_result(100, 5, 0))
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(good.read_bytes()[:-40])
+    with pytest.raises(FormatError, match="truncated"):
+        read_predictions(cut)
+    with pytest.raises(FormatError, match="not a predictions file"):
+        read_predictions(dataset / "sequences" / "seq000.mcap")

@@ -1,0 +1,118 @@
+"""skyscan run and skyscan evaluate: run folders, predictions, timings, metrics.json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from skyscan.bench.cli import main
+from skyscan.bench.evaluate import EvaluationError, evaluate_run
+from skyscan.bench.run import RunError, RunSpec, run_method
+from skyscan.format import Dataset
+from skyscan.format.predictions import read_predictions
+from skyscan.taxonomy import DRONE_ID
+
+
+def test_run_folder(tiny_dataset: Path, tmp_path: Path, test_methods):
+    out = tmp_path / "run"
+    rec = run_method(RunSpec("test-oracle", tiny_dataset, out, seed=3))
+    ds = Dataset(tiny_dataset)
+    test_ids = ds.split("test")
+    assert rec["dataset"]["sequences"] == test_ids and rec["train"]["sequences"] == ds.split("train")
+    doc = yaml.safe_load((out / "run.yaml").read_text())
+    assert doc["method"]["name"] == "test-oracle" and doc["method"]["params"] == {"offset_m": 0.0, "seed": 3}
+    assert doc["seeds"]["method"] == 3 and doc["dataset"]["seed"] == 0
+    assert len(doc["dataset"]["sha256"]) == 64 and doc["host"]["cpu_count"] >= 1
+    frames = {s.id: s.frames for s in ds.manifest.sequences}
+    for sid in test_ids:
+        info, results = read_predictions(out / "predictions" / f"{sid}.mcap")
+        assert info.sequence_id == sid and len(results) == frames[sid]
+    t = pd.read_csv(out / "timings.csv")
+    assert len(t) == sum(frames[s] for s in test_ids)
+    assert list(t.columns) == ["sequence", "frame", "timestamp_ns", "frame_s", "segment_s", "track_s"]
+    assert (t["segment_s"] == 0.001).all() and (t["frame_s"] > 0).all()
+
+
+def test_evaluate_oracle_scores_known_by_hand(tiny_dataset: Path, tmp_path: Path, test_methods):
+    ds = Dataset(tiny_dataset)
+    perfect, off = tmp_path / "perfect", tmp_path / "off"
+    run_method(RunSpec("test-oracle", tiny_dataset, perfect))
+    run_method(RunSpec("test-oracle", tiny_dataset, off, params={"offset_m": 2.0}))
+    good = evaluate_run(perfect)
+    # one sample per labelled object with points in each test frame; drones are those of class drone
+    n_samples = n_drones = 0
+    for sid in ds.split("test"):
+        for f in ds.frames(sid):
+            ids = np.unique(f.points.instance[f.points.instance > 0])
+            n_samples += len(ids)
+            n_drones += sum(f.points.class_id[f.points.instance == i][0] == DRONE_ID for i in ids)
+    assert good["meta"]["inputs"]["samples"] == n_samples
+    assert good["meta"]["inputs"]["drone_samples"] == n_drones > 0
+    samples = pd.read_csv(perfect / "tables" / "samples.csv")
+    assert (samples["is_drone"] == (samples["score"] == 1.0)).all() and (samples["purity"] == 1.0).all()
+    # tracking: only the 5-frame 'linear' sequence counts; the oracle is on every drone every frame
+    tr = good["tracking"]
+    assert tr["sequences"]["value"] == 1
+    assert tr["coverage"] == {"value": 1.0, "direction": "higher", "unit": "1",
+                              "aggregation": tr["coverage"]["aggregation"]}
+    assert tr["id_switches"]["value"] == 0 and tr["mota"]["value"] == 1.0
+    assert tr["rmse_m"]["value"] == pytest.approx(0.0, abs=1e-6)
+    # 2 m off with a 1 m threshold: nothing matches, every track is a false positive
+    bad = evaluate_run(off)["tracking"]
+    assert bad["coverage"]["value"] == 0.0 and bad["mota"]["value"] == -1.0
+    assert good["timing"]["frames"]["value"] == n_frames(ds) and good["timing"]["fps"]["direction"] == "higher"
+    per_seq = pd.read_csv(perfect / "tables" / "tracking_per_sequence.csv")
+    assert list(per_seq["sequence"]) == ["linear-00000"]
+    doc = json.loads((perfect / "metrics.json").read_text())
+    assert doc["meta"]["method"]["name"] == "test-oracle" and doc["meta"]["schema"] == "skyscan.metrics/1"
+    traj = doc["curves"]["tracking"]["trajectory"]
+    assert traj["sequence"] == "linear-00000" and len(traj["pred"]) == len(traj["gt"]) >= 1
+
+
+def n_frames(ds: Dataset) -> int:
+    frames = {s.id: s.frames for s in ds.manifest.sequences}
+    return sum(frames[s] for s in ds.split("test"))
+
+
+def test_a_detector_has_no_tracking_section(tiny_dataset: Path, tmp_path: Path):
+    run_method(RunSpec("grid-gauss", tiny_dataset, tmp_path / "r"))
+    doc = evaluate_run(tmp_path / "r")
+    assert doc["tracking"] == {"available": False, "reason": "not applicable to this run"}
+    assert doc["timing"]["segment_p50_ms"]["unit"] == "ms"
+
+
+def test_failures_name_method_sequence_and_frame(tiny_dataset: Path, tmp_path: Path, test_methods):
+    with pytest.raises(RunError, match=r"test-crashes on linear-00000 frame 2: step failed: RuntimeError: boom"):
+        run_method(RunSpec("test-crashes", tiny_dataset, tmp_path / "a", test_sequences=("linear-00000",)))
+    assert not (tmp_path / "a" / "run.yaml").exists()  # nothing that looks finished
+    assert not list((tmp_path / "a" / "predictions").iterdir())
+    with pytest.raises(RunError, match=r"cluster ids for \d+ points"):
+        run_method(RunSpec("test-wrong-length", tiny_dataset, tmp_path / "b"))
+    with pytest.raises(RunError, match="not a finished run"):
+        evaluate_run(tmp_path / "a")
+
+
+def test_evaluate_refuses_another_dataset(tiny_dataset: Path, dataset: Path, tmp_path: Path, test_methods):
+    run_method(RunSpec("test-oracle", tiny_dataset, tmp_path / "r"))
+    with pytest.raises(EvaluationError, match="is not the dataset"):
+        evaluate_run(tmp_path / "r", dataset=dataset)
+
+
+def test_cli_run_and_evaluate(tiny_dataset: Path, tmp_path: Path, capsys):
+    out = tmp_path / "run"
+    argv = ["run", "grid-gauss", "--dataset", str(tiny_dataset), "--out", str(out), "--param", "cell_m=0.4"]
+    assert main(argv) == 0
+    assert yaml.safe_load((out / "run.yaml").read_text())["method"]["params"]["cell_m"] == 0.4
+    assert main(argv) == 1
+    assert "holds a finished run; pass --overwrite" in capsys.readouterr().err
+    assert main(argv + ["--overwrite"]) == 0
+    assert main(["evaluate", str(out)]) == 0
+    assert "timing: frame_p50_ms" in capsys.readouterr().out
+    (out / "notes.txt").write_text("mine")
+    assert main(argv + ["--overwrite"]) == 1
+    assert "not part of a skyscan run; refusing" in capsys.readouterr().err
