@@ -6,6 +6,7 @@ hierarchy (:mod:`skyscan.errors`) and the method registry (:mod:`skyscan.registr
 sibling package.
 """
 
+from .api import open
 from .errors import SkyscanError
 from .frame import POINT_FIELDS, Frame, ObjectLabel, Points, SequenceInfo
 from .version import FORMAT_VERSION, __version__
@@ -19,4 +20,5 @@ __all__ = [
     "SequenceInfo",
     "SkyscanError",
     "__version__",
+    "open",
 ]

@@ -184,6 +184,11 @@ class Frame:
         if self.timestamp_ns < 0:
             raise ValueError(f"Frame.timestamp_ns must be >= 0, got {self.timestamp_ns}")
 
+    def points_world(self) -> np.ndarray:
+        """The points' positions in the world frame: float64 (N, 3), m (``sensor_pose`` applied)."""
+        pose = np.asarray(self.sensor_pose, dtype=np.float64)
+        return self.points.xyz.astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
+
 
 @dataclass(frozen=True)
 class SequenceInfo:

@@ -120,7 +120,8 @@ class DatasetWriter:
         self._done[record.id] = record
 
     def finish(self, *, name: str, dataset_version: str, seed: int, preset: str, config: dict,
-               order: list[str], splits: dict[str, list[str]]) -> Manifest:
+               order: list[str], splits: dict[str, list[str]], labelled: bool = True,
+               licence: str = "", datasheet: dict[str, str] | None = None) -> Manifest:
         """Write ``dataset.yaml`` listing the sequences in ``order``; every one must be done."""
         missing = [s for s in order if s not in self._done]
         if missing:
@@ -128,7 +129,8 @@ class DatasetWriter:
                                 f"(first: {missing[0]})")
         manifest = Manifest(name=name, dataset_version=dataset_version, format_version=FORMAT_VERSION,
                             skyscan_version=__version__, seed=seed, preset=preset, config=config,
-                            splits=splits, sequences=tuple(self._done[s] for s in order))
+                            splits=splits, sequences=tuple(self._done[s] for s in order),
+                            labelled=labelled, licence=licence, datasheet=dict(datasheet or {}))
         save_manifest(self.root, manifest)
         self.journal.unlink(missing_ok=True)
         return manifest

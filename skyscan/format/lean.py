@@ -122,6 +122,7 @@ class LeanSummary:
     message_counts : dict of channel id to message count
     chunks : list of (chunk record offset, chunk record length), in file order
     metadata : dict of metadata name to (record offset, record length)
+    message_indexes : dict of chunk record offset to {channel id: offset of its MessageIndex record}
     """
 
     schemas: dict[int, tuple[str, str]] = field(default_factory=dict)
@@ -129,6 +130,7 @@ class LeanSummary:
     message_counts: dict[int, int] = field(default_factory=dict)
     chunks: list[tuple[int, int]] = field(default_factory=list)
     metadata: dict[str, tuple[int, int]] = field(default_factory=dict)
+    message_indexes: dict[int, dict[int, int]] = field(default_factory=dict)
 
 
 def read_summary(f: BinaryIO) -> LeanSummary | None:
@@ -179,6 +181,8 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
         elif op == _OP_CHUNK_INDEX:
             _, _, offset, clen = struct.unpack_from("<QQQQ", buf, p)
             out.chunks.append((offset, clen))
+            (map_len,) = _U32.unpack_from(buf, p + 32)
+            out.message_indexes[offset] = dict(struct.iter_unpack("<HQ", buf[p + 36:p + 36 + map_len]))
         elif op == _OP_METADATA_INDEX:
             offset, mlen = struct.unpack_from("<QQ", buf, p)
             name, _ = _string(buf, p + 16)

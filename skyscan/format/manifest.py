@@ -54,6 +54,12 @@ class Manifest:
         Split name (``train``, ``test``) -> sequence ids.
     sequences : tuple of SequenceRecord
         Every sequence: id, file under ``sequences/``, frames, points, sha256.
+    labelled : bool
+        False for an imported recording: every ``instance`` and ``class_id`` is 0, no objects.
+    licence : str
+        SPDX identifier of the data's licence ("" when unstated, as in manifests before it).
+    datasheet : dict of str to str
+        What the data is, how it was made, its known limits.
     """
 
     name: str
@@ -65,6 +71,9 @@ class Manifest:
     config: dict
     splits: dict[str, list[str]] = field(default_factory=dict)
     sequences: tuple[SequenceRecord, ...] = ()
+    labelled: bool = True
+    licence: str = ""
+    datasheet: dict[str, str] = field(default_factory=dict)
 
     def to_yaml(self) -> str:
         doc = asdict(self)
@@ -125,4 +134,6 @@ def load_manifest(root: Path) -> Manifest:
         format_version=str(doc["format_version"]), skyscan_version=str(doc["skyscan_version"]),
         seed=int(doc["seed"]), preset=str(doc["preset"]), config=doc["config"] or {},
         splits={k: list(v) for k, v in (doc["splits"] or {}).items()}, sequences=tuple(seqs),
+        labelled=bool(doc.get("labelled", True)), licence=str(doc.get("licence") or ""),
+        datasheet={str(k): str(v) for k, v in (doc.get("datasheet") or {}).items()},
     )

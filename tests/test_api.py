@@ -1,0 +1,159 @@
+"""skyscan.open: datasets, sequences, random access through the frame index, label tables."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, IndexType, Writer
+
+import skyscan
+from skyscan.errors import FormatError, ManifestError, NotMcapError
+from skyscan.format import SequenceReader
+from skyscan.format import index as index_mod
+
+from conftest import make_frames, write_dataset
+
+BIG = 60_000  # points per frame: 1.7 MB, so a 4 MiB chunk holds two or three frames and some straddle
+
+
+@pytest.fixture(scope="module")
+def big(tmp_path_factory) -> Path:
+    return write_dataset(tmp_path_factory.mktemp("big") / "ds", n_sequences=1, n_frames=9, n_points=BIG)
+
+
+def _same(a, b) -> bool:
+    return (a.timestamp_ns == b.timestamp_ns and a.points.equals(b.points) and a.objects == b.objects
+            and np.array_equal(a.sensor_pose, b.sensor_pose))
+
+
+def test_random_access_equals_the_source_frames(big: Path):
+    want = make_frames(seed=0, n_frames=9, n_points=BIG)
+    with skyscan.open(big) as ds:
+        seq = ds[0]
+        assert len(seq) == 9
+        spans = [len(c) for c in seq.reader.index.chunks]
+        assert max(spans) == 2, spans  # some frame straddles two chunks
+        for i in (7, 0, 8, 3, 2, -1, -9):
+            assert _same(seq[i], want[i]), i
+        assert [f.timestamp_ns for f in seq[2:5]] == [w.timestamp_ns for w in want[2:5]]
+        assert all(_same(g, w) for g, w in zip(seq.frames(4, 7), want[4:7], strict=True))
+        with pytest.raises(IndexError, match="frame 9 out of range"):
+            seq[9]
+
+
+def test_fetching_a_frame_decompresses_only_its_chunks(big: Path, monkeypatch):
+    calls: list[list] = []
+    real = index_mod.iter_chunk_messages
+
+    def counting(f, chunks, channels=None):
+        calls.append(list(chunks))
+        return real(f, chunks, channels)
+
+    monkeypatch.setattr(index_mod, "iter_chunk_messages", counting)
+    seq = skyscan.open(big / "sequences" / "seq000.mcap")
+    assert calls == []  # the index comes from the message indexes, not from the chunks
+    frame = seq[6]
+    assert [c for call in calls for c in call] == list(seq.reader.index.chunks[6])
+    assert frame.timestamp_ns == 1_000_000_000 + 6 * 100_000_000
+    seq.close()
+
+
+def test_file_without_message_indexes_is_indexed_by_one_pass(tmp_path: Path, big: Path):
+    src = big / "sequences" / "seq000.mcap"
+    dst = tmp_path / "noindex.mcap"
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out, compression=CompressionType.ZSTD, chunk_size=4 * 1024 * 1024,
+                   index_types=IndexType.ALL & ~IndexType.MESSAGE)
+        w.start()
+        for s in summary.schemas.values():
+            w.register_schema(s.name, s.encoding, s.data)
+        for ch in summary.channels.values():
+            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        for _, ch, m in reader.iter_messages():
+            w.add_message(ch.id, m.log_time, m.data, m.publish_time)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        w.finish()
+    want = list(SequenceReader(src))
+    with skyscan.open(dst) as seq:
+        assert not any(seq.reader._summary.message_indexes.values())
+        assert _same(seq[5], want[5]) and _same(seq[0], want[0])
+
+
+def test_points_world_applies_the_sensor_pose():
+    f = make_frames(seed=3, n_frames=1, n_points=4)[0]
+    pose = np.eye(4)
+    pose[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]  # 90 degrees about z
+    pose[:3, 3] = [1.0, 2.0, 3.0]
+    f = skyscan.Frame(f.timestamp_ns, pose, f.points, f.objects)
+    x, y, z = f.points.xyz.astype(np.float64).T
+    np.testing.assert_allclose(f.points_world(), np.stack([1 - y, 2 + x, 3 + z], axis=1))
+
+
+def test_dataset_is_a_list_of_sequences(dataset: Path):
+    with skyscan.open(dataset) as ds:
+        assert len(ds) == 2 and ds.num_frames == 6 and ds.labelled
+        assert [s.id for s in ds] == ["seq000", "seq001"]
+        assert [s.id for s in ds.split("test")] == ["seq001"]
+        assert ds["seq001"] is ds[1]
+        assert _same(ds["seq001"][2], make_frames(seed=1)[2])
+        with pytest.raises(KeyError, match="seq009"):
+            ds["seq009"]
+        with pytest.raises(ManifestError, match="no split 'val'"):
+            ds.split("val")
+
+
+def test_open_files_are_bounded_and_closed(tmp_path: Path):
+    root = write_dataset(tmp_path / "ds", n_sequences=3, n_frames=2, n_points=10)
+    ds = skyscan.open(root, max_open=2)
+    for seq in ds.sequences:
+        seq[0]
+    assert [s.is_open for s in ds.sequences] == [False, True, True]
+    assert _same(ds[0][1], make_frames(seed=0, n_frames=2, n_points=10)[1])  # reopens on demand
+    assert [s.is_open for s in ds.sequences] == [True, False, True]
+    files = [s.reader._file for s in ds.sequences if s.is_open]
+    ds.close()
+    assert all(f.closed for f in files) and not any(s.is_open for s in ds.sequences)
+
+
+def test_open_reports_foreign_and_missing_files(tmp_path: Path, dataset: Path):
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not an mcap file at all")
+    with pytest.raises(NotMcapError, match="junk.mcap: not an MCAP file"):
+        skyscan.open(junk)
+    with pytest.raises(ManifestError, match="no such dataset folder"):
+        skyscan.open(tmp_path / "nowhere")
+    (dataset / "sequences" / "seq001.mcap").unlink()
+    ds = skyscan.open(dataset)
+    with pytest.raises(FormatError, match="names sequences/seq001.mcap, which does not exist"):
+        ds[1][0]
+
+
+def test_labels_table_by_hand(dataset: Path):
+    df = skyscan.open(dataset).labels()
+    assert len(df) == 2 * 3 * 2  # sequences x frames x objects
+    drone = df[(df.sequence == "seq000") & (df.frame == 1) & (df.track_id == 1)].iloc[0]
+    assert drone["class"] == "drone" and drone.split == "train"
+    assert drone.timestamp_ns == 1_100_000_000
+    assert (drone.cx, drone.cy, drone.cz) == (11.0, 2.0, 3.5)
+    assert drone.yaw == pytest.approx(math.pi / 4)  # quaternion (0, 0, sin 22.5, cos 22.5)
+    assert drone.range == pytest.approx(math.sqrt(11**2 + 2**2 + 3.5**2))
+    assert (drone.vx, drone.points, drone.visible) == (10.0, 42, True)
+    tree = df[(df["class"] == "tree")]
+    assert set(tree.split) == {"train", "test"} and not tree.visible.any()
+
+
+def test_summary_table_by_hand(dataset: Path):
+    s = skyscan.open(dataset).summary(min_points=43)
+    assert list(s.index) == ["drone", "tree"]
+    assert s.loc["drone"].to_dict() == {"tracks": 2, "labels": 6, "visible": 6, "scanned": 0,
+                                        "points": 6 * 42}
+    assert s.loc["tree"].to_dict() == {"tracks": 2, "labels": 6, "visible": 0, "scanned": 0,
+                                       "points": 0}
+    assert skyscan.open(dataset).summary(min_points=42).loc["drone", "scanned"] == 6
