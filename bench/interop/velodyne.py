@@ -1,0 +1,170 @@
+"""Velodyne PCAP captures in (with ``velodyne-decoder`` and its real calibrations), and out.
+
+Import decodes every sweep of a capture into one unlabelled sequence (:mod:`.recording`).
+
+Export (:func:`vlp16_packets`, :func:`write_pcap`) writes a generated ``vlp16`` sequence as the
+sensor's UDP data packets, in the format of the VLP-16 User Manual (section 9, "Data Packet
+Format"): 1206 bytes = 12 data blocks of 100 bytes (flag ``0xFFEE``, azimuth in 0.01 degree,
+2 firing sequences x 16 channels of distance (uint16, 2 mm) and reflectivity (uint8)), a uint32
+timestamp in microseconds past the hour, return mode ``0x37`` (strongest) and product id ``0x22``
+(VLP-16); each packet in an Ethernet/IPv4/UDP frame to port 2368 of a classic libpcap file. Channel
+``c`` of a firing sequence is the laser at elevation ``-15 + c`` degrees for even ``c`` and ``c``
+degrees for odd ``c``; the azimuth is clockwise seen from above, so it is the negative of skyscan's
+counter-clockwise one.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from skyscan.errors import ConfigError, FormatError
+from skyscan.frame import Frame
+
+from .recording import sequence_id, unlabelled_points, write_recording
+
+#: skyscan name -> (velodyne_decoder model name, bundled calibration file or None for the default).
+#: ``hdl64e``: the UT-Austin unit's calibration, the same unit as skyscan's own hdl64e model.
+MODELS: dict[str, tuple[str, str | None]] = {
+    "vlp16": ("VLP16", None), "puck-hires": ("PuckHiRes", None), "hdl32e": ("HDL32E", None),
+    "vlp32c": ("VLP32C", None), "vls128": ("VLS128", None),
+    "hdl64e": ("HDL64E_S2", "HDL-64E_S1-utexas.yml"), "hdl64e-s3": ("HDL64E_S3", None),
+}
+
+PACKET_BYTES = 1206
+VLP16_DISTANCE_M = 0.002
+VLP16_FIRING_US = 2.304  # between two channels of a firing sequence
+VLP16_SEQUENCE_US = 55.296  # one firing sequence (16 firings and a recharge)
+#: packet channel of each skyscan ``vlp16`` ring (rings are numbered from the lowest elevation)
+VLP16_CHANNEL_OF_RING = np.array([2 * r if r < 8 else 2 * r - 15 for r in range(16)])
+
+_BLOCK = np.dtype([("flag", "<u2"), ("azimuth", "<u2"),
+                   ("returns", [("distance", "<u2"), ("reflectivity", "u1")], (32,))])
+_TAIL = struct.Struct("<IBB")  # timestamp us past the hour, return mode, product id
+
+
+def vlp16_packets(frames: list[Frame], firing_rate_hz: float,
+                  rotation_hz: float) -> Iterator[tuple[int, bytes]]:
+    """(time ns, payload) of the data packets of a generated ``vlp16`` sequence.
+
+    Each frame's firing step ``k`` (from the points' ``t_offset_ns``) fills firing sequence
+    ``k % 2`` of block ``k // 2``; a block's azimuth is its first step's, ``k * 360 rotation_hz /
+    firing_rate_hz`` degrees clockwise (skyscan's head turns clockwise from azimuth 0). Channels
+    without a return have distance 0, as the sensor sends them.
+    """
+    period_ns = 1e9 / firing_rate_hz
+    step_deg = 360.0 * rotation_hz / firing_rate_hz
+    for frame in frames:
+        step = np.rint(frame.points.t_offset_ns / period_ns).astype(np.int64)
+        steps = int(round(firing_rate_hz / rotation_hz))
+        steps += (-steps) % 24  # whole packets
+        rng = np.linalg.norm(frame.points.xyz.astype(np.float64), axis=1)
+        dist = np.zeros((steps, 16), np.uint16)
+        refl = np.zeros((steps, 16), np.uint8)
+        ch = VLP16_CHANNEL_OF_RING[frame.points.ring]
+        dist[step, ch] = np.rint(rng / VLP16_DISTANCE_M).astype(np.uint16)
+        refl[step, ch] = np.rint(np.clip(frame.points.intensity, 0, 1) * 255).astype(np.uint8)
+        blocks = np.zeros(steps // 2, _BLOCK)
+        blocks["flag"] = 0xEEFF
+        blocks["azimuth"] = np.rint(np.arange(0, steps, 2) * step_deg * 100).astype(np.int64) % 36000
+        blocks["returns"]["distance"] = dist.reshape(-1, 32)
+        blocks["returns"]["reflectivity"] = refl.reshape(-1, 32)
+        for p in range(len(blocks) // 12):
+            t_ns = frame.timestamp_ns + int(round(p * 24 * period_ns))
+            tail = _TAIL.pack((t_ns // 1000) % 3_600_000_000, 0x37, 0x22)
+            yield t_ns, blocks[12 * p:12 * p + 12].tobytes() + tail
+
+
+def write_pcap(path: Path, packets: Iterator[tuple[int, bytes]], port: int = 2368) -> int:
+    """Write UDP payloads as a classic libpcap file (Ethernet, IPv4 192.168.1.201 -> broadcast)."""
+    n = 0
+    with open(path, "wb") as f:
+        f.write(struct.pack("<IHHiIII", 0xA1B2C3D4, 2, 4, 0, 0, 65535, 1))
+        for t_ns, payload in packets:
+            udp = struct.pack(">HHHH", port, port, 8 + len(payload), 0) + payload
+            ip = bytearray(struct.pack(">BBHHHBBH4s4s", 0x45, 0, 20 + len(udp), n & 0xFFFF, 0x4000,
+                                       64, 17, 0, bytes([192, 168, 1, 201]), bytes([255] * 4)))
+            words = struct.unpack(">10H", ip)
+            s = sum(words)
+            s = (s & 0xFFFF) + (s >> 16)
+            ip[10:12] = struct.pack(">H", ~((s & 0xFFFF) + (s >> 16)) & 0xFFFF)
+            eth = bytes([255] * 6) + bytes([0x60, 0x76, 0x88, 0, 0, 1]) + b"\x08\x00"
+            frame = eth + bytes(ip) + udp
+            f.write(struct.pack("<IIII", t_ns // 1_000_000_000, (t_ns // 1000) % 1_000_000,
+                                len(frame), len(frame)))
+            f.write(frame)
+            n += 1
+    return n
+
+
+def _config(model: str, calibration: Path | None):
+    import velodyne_decoder as vd
+
+    if model not in MODELS:
+        raise ConfigError(f"unknown Velodyne model {model!r}; known: {', '.join(MODELS)}")
+    name, bundled = MODELS[model]
+    cfg = vd.Config(model=getattr(vd.Model, name))
+    if calibration is not None:
+        cfg.calibration = vd.Calibration.read(str(calibration))
+    elif bundled is not None:
+        cfg.calibration = vd.get_bundled_calibration(bundled)
+    return cfg
+
+
+def iter_pcap_frames(pcap: Path, model: str, calibration: Path | None = None) -> Iterator[Frame]:
+    """The sweeps of a Velodyne capture as frames (sensor frame, identity pose).
+
+    A frame's timestamp is the capture time of its first packet, to the microsecond; each point's
+    ``t_offset_ns`` is the decoder's firing time after it, which includes the per-firing timing of
+    the model (the decoder also applies the calibration's per-laser corrections).
+    """
+    import velodyne_decoder as vd
+
+    cfg = _config(model, calibration)
+    cfg.timestamp_first_packet = True
+    try:
+        for stamp, pts in vd.read_pcap(str(pcap), cfg):
+            t = np.rint(pts[:, vd.PointField.time].astype(np.float64) * 1e9)
+            yield Frame(timestamp_ns=int(round(stamp.host * 1e6)) * 1000, sensor_pose=np.eye(4),
+                        points=unlabelled_points(pts[:, :3], pts[:, vd.PointField.intensity] / 255.0,
+                                                 pts[:, vd.PointField.ring], np.clip(t, 0, None)))
+    except (ValueError, RuntimeError, OSError) as e:
+        raise FormatError(f"{pcap}: not a readable Velodyne capture for model {model} ({e})") from None
+
+
+def import_pcap(pcap: Path, model: str, out: Path, calibration: Path | None = None,
+                on_sequence: Callable[[str], None] | None = None):
+    """``skyscan import velodyne``: every sweep of ``pcap`` as one unlabelled sequence."""
+    pcap = Path(pcap)
+    if not pcap.is_file():
+        raise FormatError(f"{pcap}: no such file")
+    with open(pcap, "rb") as f:
+        magic = f.read(4)
+    if magic not in (b"\xd4\xc3\xb2\xa1", b"\xa1\xb2\xc3\xd4", b"\x4d\x3c\xb2\xa1", b"\xa1\xb2\x3c\x4d"):
+        raise FormatError(f"{pcap}: not a libpcap capture (no pcap magic; pcapng is not read: "
+                          "convert it with editcap -F pcap)")
+    _config(model, calibration)  # an unknown model fails before anything is written
+    frames = iter_pcap_frames(pcap, model, calibration)
+    first = next(frames, None)
+    if first is None:
+        raise FormatError(f"{pcap}: no {model} sweep decoded (no 1206-byte Velodyne data packets)")
+    datasheet = {
+        "what": f"A real recording: the sweeps of the Velodyne {model} capture {pcap.name}.",
+        "how": "Imported by skyscan import velodyne (velodyne-decoder, its calibration for the model"
+               + (f", {calibration}" if calibration else "") + ").",
+        "limits": "Unlabelled (instance and class_id are 0, no object labels); sensor pose is the "
+                  "identity (the capture has none); intensity is the reflectivity byte / 255.",
+    }
+
+    def sweeps() -> Iterator[Frame]:
+        yield first
+        yield from frames
+
+    source = {"format": "velodyne-pcap", "source": str(pcap), "model": model,
+              "calibration": str(calibration) if calibration else ""}
+    return write_recording(out, [(sequence_id(pcap.stem), sweeps())], source=source, sensor=model,
+                           generator="skyscan.bench.interop.velodyne", datasheet=datasheet,
+                           on_sequence=on_sequence)

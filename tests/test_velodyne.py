@@ -1,0 +1,94 @@
+"""Velodyne PCAP: a generated VLP-16 sweep as the sensor's packets, decoded by velodyne-decoder.
+
+The decoder applies what the VLP-16 User Manual documents and skyscan's ``vlp16`` model leaves out,
+so the expected points are derived here from the manual: channel ``c`` fires ``c * 2.304`` us
+after its firing sequence starts (the head turns on meanwhile: 0.2 degrees per 55.296 us at 10 Hz),
+each laser sits a few mm above or below the optical centre (the manual's vertical corrections),
+distances come in 2 mm steps, azimuths in 0.01 degree steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import skyscan
+from skyscan.bench.interop import velodyne
+from skyscan.errors import ConfigError, FormatError
+from skyscan.generators.presets import resolve
+from skyscan.generators.sequence import generate_frames
+from skyscan.generators.sensors import sensor_model
+
+#: VLP-16 User Manual, vertical correction of channels 0..15 (mm)
+VERTICAL_MM = [11.2, -0.7, 9.7, -2.2, 8.1, -3.7, 6.6, -5.1, 5.1, -6.6, 3.7, -8.1, 2.2, -9.7, 0.7, -11.2]
+#: elevation of channels 0..15 (degrees)
+ELEVATION = [-15, 1, -13, 3, -11, 5, -9, 7, -7, 9, -5, 11, -3, 13, -1, 15]
+
+
+@pytest.fixture(scope="module")
+def capture(tmp_path_factory):
+    cfg, _ = resolve("tiny")
+    g = cfg.groups[0]
+    g = dataclasses.replace(g, frames=3, sensor=dataclasses.replace(g.sensor, model="vlp16"),
+                            scene=dataclasses.replace(g.scene, ground=True))
+    frames = list(generate_frames(g, np.random.SeedSequence(11)))
+    path = tmp_path_factory.mktemp("pcap") / "sweeps.pcap"
+    model = sensor_model("vlp16")
+    n = velodyne.write_pcap(path, velodyne.vlp16_packets(frames, model.firing_rate_hz, g.sensor.rotation_hz))
+    assert n == 3 * 75  # 1800 firing sequences a sweep at 10 Hz, 24 a packet
+    return frames, path
+
+
+def _capture_points(frames) -> tuple:
+    """Every point of a run of frames, ordered by ring then absolute firing time."""
+    ring = np.concatenate([f.points.ring for f in frames])
+    t = np.concatenate([f.timestamp_ns + f.points.t_offset_ns.astype(np.int64) for f in frames])
+    k = np.lexsort((t, ring))
+    xyz = np.concatenate([f.points.xyz for f in frames]).astype(np.float64)
+    inten = np.concatenate([f.points.intensity for f in frames])
+    return ring[k], t[k], xyz[k], inten[k]
+
+
+def test_decoded_capture_matches_our_geometry_and_the_manual(capture, tmp_path: Path):
+    frames, path = capture
+    velodyne.import_pcap(path, "vlp16", tmp_path / "ds")
+    ds = skyscan.open(tmp_path / "ds")
+    assert not ds.labelled and ds[0].info.sensor == "vlp16"
+    (seq,) = ds.sequences
+    decoded = list(seq)
+    # the decoder cuts sweeps at packet boundaries, so they may start a packet later than ours
+    assert len(decoded) == len(frames) and decoded[0].timestamp_ns == frames[0].timestamp_ns
+    ring_a, t_a, xyz, inten_a = _capture_points(frames)
+    ring_b, t_b, xyz_b, inten_b = _capture_points(decoded)
+    assert len(ring_b) == len(ring_a) > 10_000
+    np.testing.assert_array_equal(ring_b, ring_a)  # rings numbered from the lowest beam
+    ch = velodyne.VLP16_CHANNEL_OF_RING[ring_a]
+    r = np.rint(np.linalg.norm(xyz, axis=1) / 0.002) * 0.002
+    el = np.deg2rad(np.asarray(ELEVATION, float)[ch])
+    np.testing.assert_allclose(el, np.arcsin(xyz[:, 2] / np.linalg.norm(xyz, axis=1)), atol=1e-6)
+    lag_deg = ch * 2.304 / 55.296 * 0.2  # the head turns on (clockwise) while the channels fire
+    az = np.arctan2(xyz[:, 1], xyz[:, 0]) - np.deg2rad(lag_deg)
+    want = np.stack([r * np.cos(el) * np.cos(az), r * np.cos(el) * np.sin(az),
+                     r * np.sin(el) + np.asarray(VERTICAL_MM)[ch] / 1000], axis=1)
+    err = np.linalg.norm(xyz_b - want, axis=1)
+    tol = 1e-3 + 0.005 * np.pi / 180 * r + 1e-4  # 2 mm distance steps, 0.01 degree azimuth steps
+    assert (err <= tol).all(), np.max(err - tol)
+    # firing times: our firing sequence's start plus the channel's 2.304 us, within the 0.26 us a
+    # sequence by which skyscan's 18 kHz differs from the manual's 55.296 us (24 a packet)
+    dt = t_b - t_a - ch * 2304
+    assert np.abs(dt).max() <= 24 * 260 + 1000
+    np.testing.assert_allclose(inten_b, np.rint(inten_a * 255) / 255, atol=1e-6)
+
+
+def test_velodyne_errors_are_clear(tmp_path: Path, capture):
+    _, path = capture
+    bad = tmp_path / "x.pcap"
+    bad.write_bytes(b"\x0a\x0d\x0d\x0a" + bytes(60))  # pcapng
+    with pytest.raises(FormatError, match="not a libpcap capture"):
+        velodyne.import_pcap(bad, "vlp16", tmp_path / "a")
+    with pytest.raises(ConfigError, match="unknown Velodyne model 'vlp99'"):
+        velodyne.import_pcap(path, "vlp99", tmp_path / "b")
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
