@@ -145,6 +145,10 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("--save", type=Path)
     vw.set_defaults(func=_not_yet)
 
+    from .interop.commands import add_parsers as add_interop_parsers
+
+    add_interop_parsers(sub, common)
+
     pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")
     pf.add_argument("what", choices=["generate", "segment", "pipeline", "io"])
     pf.add_argument("--dataset", type=Path, default=None,
