@@ -179,7 +179,8 @@ class DatasetWriter:
         self._done[record.id] = record
 
     def finish(self, *, name: str, dataset_version: str, seed: int, preset: str, config: dict,
-               order: list[str], splits: dict[str, list[str]]) -> Manifest:
+               order: list[str], splits: dict[str, list[str]], labelled: bool = True,
+               licence: str = "", datasheet: dict[str, str] | None = None) -> Manifest:
         """Write ``dataset.yaml`` listing the sequences in ``order``; every one must be done."""
         missing = [s for s in order if s not in self._done]
         if missing:
@@ -187,7 +188,8 @@ class DatasetWriter:
                                 f"(first: {missing[0]})")
         manifest = Manifest(name=name, dataset_version=dataset_version, format_version=FORMAT_VERSION,
                             skyscan_version=__version__, seed=seed, preset=preset, config=config,
-                            splits=splits, sequences=tuple(self._done[s] for s in order))
+                            splits=splits, sequences=tuple(self._done[s] for s in order),
+                            labelled=labelled, licence=licence, datasheet=dict(datasheet or {}))
         # the sequence files were not fsynced one by one: flush them all before the manifest
         # (fsynced itself) can name them
         if hasattr(os, "sync"):

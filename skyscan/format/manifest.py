@@ -79,6 +79,12 @@ class Manifest:
         Split name (``train``, ``test``) -> sequence ids.
     sequences : tuple of SequenceRecord
         Every sequence: id, file under ``sequences/``, frames, points, sha256.
+    labelled : bool
+        False for an imported recording: every ``instance`` and ``class_id`` is 0, no objects.
+    licence : str
+        SPDX identifier of the data's licence ("" when unstated, as in manifests before it).
+    datasheet : dict of str to str
+        What the data is, how it was made, its known limits.
     """
 
     name: str
@@ -90,6 +96,9 @@ class Manifest:
     config: dict
     splits: dict[str, list[str]] = field(default_factory=dict)
     sequences: tuple[SequenceRecord, ...] = ()
+    labelled: bool = True
+    licence: str = ""
+    datasheet: dict[str, str] = field(default_factory=dict)
 
     def to_yaml(self) -> str:
         doc = asdict(self)
@@ -119,7 +128,7 @@ def file_problem(file: str) -> str | None:
 
 def _want(value: Any, kind: type, where: str, path: Path, *, minimum: int | None = None) -> Any:
     """``value`` if it is a ``kind`` (and at least ``minimum``), else one error naming ``where``."""
-    names = {str: "a string", int: "an integer", dict: "a mapping", list: "a list"}
+    names = {str: "a string", int: "an integer", dict: "a mapping", list: "a list", bool: "true or false"}
     if kind is int and isinstance(value, bool) or not isinstance(value, kind):
         raise ManifestError(f"{path}: {where} must be {names[kind]}, got {type(value).__name__} "
                             f"{value!r}")
@@ -212,4 +221,8 @@ def load_manifest(root: Path) -> Manifest:
         preset=_text(doc["preset"] if doc["preset"] is not None else "", "preset", path),
         config=_want(doc["config"] or {}, dict, "config", path),
         splits=splits, sequences=tuple(seqs),
+        labelled=_want(doc.get("labelled", True), bool, "labelled", path),
+        licence=_text(doc.get("licence") or "", "licence", path),
+        datasheet={str(k): str(v) for k, v in
+                   _want(doc.get("datasheet") or {}, dict, "datasheet", path).items()},
     )
