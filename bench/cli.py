@@ -20,7 +20,6 @@ _PENDING = {
     "evaluate": "evaluation (skyscan.metrics)",
     "bench": "benchmark suites",
     "leaderboard": "leaderboards",
-    "view": "the Rerun viewer and .rrd export",
 }
 
 
@@ -69,6 +68,18 @@ def _preset_names() -> list[str]:
         return preset_names()
     except Exception:  # the help text must never fail
         return []
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .view import run_view
+
+    return run_view(args)
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    from .figures import run_figures
+
+    return run_figures(args)
 
 
 def _cmd_perf(args: argparse.Namespace) -> int:
@@ -140,10 +151,20 @@ def build_parser() -> argparse.ArgumentParser:
     lb.set_defaults(func=_not_yet)
 
     vw = sub.add_parser("view", parents=[common], help="open a dataset (and a run) in Rerun")
-    vw.add_argument("path", type=Path)
-    vw.add_argument("--run", type=Path)
-    vw.add_argument("--save", type=Path)
-    vw.set_defaults(func=_not_yet)
+    vw.add_argument("path", type=Path, help="a dataset folder or one sequence .mcap")
+    vw.add_argument("--run", type=Path, help="a run folder over that dataset: overlay its predictions")
+    vw.add_argument("--save", type=Path, metavar="FILE.rrd",
+                    help="write the recordings to this .rrd instead of spawning a viewer")
+    vw.add_argument("--sequence", action="append", metavar="ID",
+                    help="only this sequence (repeatable; default: all)")
+    vw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    vw.set_defaults(func=_cmd_view)
+
+    fg = sub.add_parser("figures", parents=[common], help="regenerate the README's figures (PNG)")
+    fg.add_argument("--out", type=Path, default=Path("docs/figures"), help="folder for the PNGs")
+    fg.add_argument("--only", nargs="*", metavar="NAME", help="only these figures (default: all)")
+    fg.add_argument("--no-progress", action="store_true", help="no progress bar")
+    fg.set_defaults(func=_cmd_figures)
 
     pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")
     pf.add_argument("what", choices=["generate", "segment", "pipeline", "io"])

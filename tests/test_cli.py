@@ -46,7 +46,7 @@ def test_error_is_one_line_and_verbose_adds_traceback(tmp_path: Path):
 
 
 @pytest.mark.parametrize("argv", [["run", "m", "--dataset", "d", "--out", "o"], ["evaluate", "r"],
-                                  ["bench", "quick", "--out", "o"], ["view", "p"]])
+                                  ["bench", "quick", "--out", "o"]])
 def test_pending_subcommands_say_so(argv, capsys):
     assert main(argv) == 1
     assert "is not available yet" in capsys.readouterr().err
