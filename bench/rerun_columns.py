@@ -73,15 +73,20 @@ def pose_columns(frames: Sequence[Frame]) -> list:
     return list(rr.Transform3D.columns(translation=poses[:, :3, 3], quaternion=quats))
 
 
-def point_columns(frames: Sequence[Frame]) -> list:
-    """``Points3D`` (positions, class ids) and every field of :data:`POINT_FIELDS`, per frame."""
+def point_columns(frames: Sequence[Frame], clusters: Sequence[np.ndarray] | None = None) -> list:
+    """``Points3D`` (positions, class ids) and every field of :data:`POINT_FIELDS`, per frame.
+
+    ``clusters`` (int32 (N,) per frame, a method's cluster id per point) adds the component
+    ``skyscan.Point:cluster``.
+    """
     lengths = np.array([len(f.points) for f in frames], dtype=np.int64)
     cat = {name: np.concatenate([getattr(f.points, name) for f in frames]) for name in POINT_FIELDS}
+    fields = {name: cat[name] for name in POINT_FIELDS if name != "xyz"}
+    if clusters is not None:
+        fields["cluster"] = np.concatenate(clusters).astype(np.int32)
     points = rr.Points3D.columns(positions=cat["xyz"], class_ids=cat["class_id"].astype(np.uint16))
-    fields = rr.DynamicArchetype.columns(
-        archetype=POINT_ARCHETYPE,
-        components={name: cat[name] for name in POINT_FIELDS if name != "xyz"})
-    return [*points.partition(lengths), *fields.partition(lengths)]
+    extra = rr.DynamicArchetype.columns(archetype=POINT_ARCHETYPE, components=fields)
+    return [*points.partition(lengths), *extra.partition(lengths)]
 
 
 def label_columns(frames: Sequence[Frame]) -> list:

@@ -26,9 +26,12 @@ import rerun.blueprint as rrb
 from skyscan.errors import FormatError, SkyscanError
 from skyscan.format import Dataset, SequenceReader
 from skyscan.format.atomic import commit, temp_path
+from skyscan.format.predictions import PREDICTIONS_DIR, read_predictions
 from skyscan.frame import Frame
+from skyscan.results import FrameResult
 from . import rerun_columns as cols
 from .progress import progress
+from .run import RUN_FILE
 
 APPLICATION_ID = "skyscan"
 #: Frames per ``send_columns`` call: bounded memory on long sequences, few calls on short ones.
@@ -52,7 +55,11 @@ class Source:
 
 
 def find_sources(path: Path, run_dir: Path | None = None, sequences: list[str] | None = None) -> list[Source]:
-    """The sequences of a dataset folder or a single sequence file, optionally with a run's predictions."""
+    """The sequences of a dataset folder or a single sequence file, optionally with a run's predictions.
+
+    With a run, only the sequences it predicted are shown (a run covers the test split); a sequence
+    asked for by name that the run did not predict is an error.
+    """
     path = Path(path)
     if path.is_file():
         with SequenceReader(path) as r:
@@ -61,19 +68,23 @@ def find_sources(path: Path, run_dir: Path | None = None, sequences: list[str] |
         ds = Dataset(path)
         found = [Source(s.id, ds.path_of(s.id), s.frames) for s in ds.manifest.sequences]
     if sequences:
-        known = {s.sequence_id for s in found}
-        unknown = [s for s in sequences if s not in known]
+        unknown = [s for s in sequences if s not in {f.sequence_id for f in found}]
         if unknown:
             raise ViewError(f"{path}: no sequence {', '.join(map(repr, unknown))}")
         found = [s for s in found if s.sequence_id in set(sequences)]
     if run_dir is None:
         return found
-    out = []
-    for s in found:
-        pred = Path(run_dir) / "predictions" / f"{s.sequence_id}.mcap"
-        if not pred.is_file():
-            raise ViewError(f"{run_dir}: no predictions for sequence {s.sequence_id!r} ({pred})")
-        out.append(Source(s.sequence_id, s.path, s.frames, pred))
+    run_dir = Path(run_dir)
+    if not (run_dir / RUN_FILE).is_file():
+        raise ViewError(f"{run_dir}: not a finished run folder (no {RUN_FILE})")
+    pred = {s.sequence_id: run_dir / PREDICTIONS_DIR / f"{s.sequence_id}.mcap" for s in found}
+    missing = [sid for sid, p in pred.items() if not p.is_file()]
+    if sequences and missing:
+        raise ViewError(f"{run_dir}: no predictions for sequence {', '.join(map(repr, missing))}")
+    out = [Source(s.sequence_id, s.path, s.frames, pred[s.sequence_id]) for s in found
+           if s.sequence_id not in missing]
+    if not out:
+        raise ViewError(f"{run_dir}: predicts none of the sequences of {path}")
     return out
 
 
@@ -86,21 +97,20 @@ def _batches(it: Iterator, n: int) -> Iterator[list]:
         yield batch
 
 
-def _frames_and_results(source: Source) -> Iterator[tuple[Frame, object | None]]:
+def _frames_and_results(source: Source) -> Iterator[tuple[Frame, FrameResult | None]]:
     """Frames of the sequence, each with the run's result for it (None without a run)."""
+    results = {}
+    if source.predictions is not None:
+        _, listed = read_predictions(source.predictions)
+        results = {r.timestamp_ns: r for r in listed}
     with SequenceReader(source.path) as reader:
-        if source.predictions is None:
-            for frame in reader:
-                yield frame, None
-            return
-        from .predictions_view import iter_results  # needs the run harness's predictions reader
-
-        results = iter_results(source.predictions)
         for frame in reader:
-            result = next(results, None)
-            if result is None or result.timestamp_ns != frame.timestamp_ns:
+            result = results.get(frame.timestamp_ns)
+            if source.predictions is not None and (
+                    result is None or len(result.clusters) != len(frame.points)):
                 raise FormatError(f"{source.predictions}: no prediction for the frame at "
-                                  f"{frame.timestamp_ns} ns of {source.path.name}")
+                                  f"{frame.timestamp_ns} ns of {source.path.name}, or one for "
+                                  "another number of points")
             yield frame, result
 
 
@@ -115,7 +125,8 @@ def log_sequence(rec: rr.RecordingStream, source: Source, on_frames=None) -> int
         frames = [f for f, _ in batch]
         times = cols.time_columns([f.timestamp_ns for f in frames], range(done, done + len(frames)))
         rec.send_columns(cols.SENSOR, indexes=times, columns=cols.pose_columns(frames))
-        rec.send_columns(cols.POINTS, indexes=times, columns=cols.point_columns(frames))
+        clusters = None if source.predictions is None else [r.clusters for _, r in batch]
+        rec.send_columns(cols.POINTS, indexes=times, columns=cols.point_columns(frames, clusters))
         rec.send_columns(cols.LABELS, indexes=times, columns=cols.label_columns(frames))
         if source.predictions is not None:
             results = [r for _, r in batch]

@@ -18,7 +18,10 @@ import pytest
 from conftest import make_frames
 from skyscan.bench.cli import main
 from skyscan.bench.rerun_columns import covariance_ellipsoid
+from skyscan.bench.run import RUN_FILE
 from skyscan.format import Dataset
+from skyscan.format.predictions import PREDICTIONS_DIR, PredictionsInfo, PredictionsWriter
+from skyscan.results import Detections, FrameResult, TrackState
 from skyscan.rotations import matrix_from_quat
 
 rerun_chunk = pytest.importorskip("rerun.chunk")
@@ -114,16 +117,78 @@ def test_view_of_one_sequence_file(dataset: Path, tmp_path: Path):
 
 @pytest.mark.parametrize("argv, message", [
     (["--sequence", "nope"], "no sequence 'nope'"),
-    (["--run", "RUN"], "no predictions for sequence 'seq000'"),
+    (["--run", "UNFINISHED"], "not a finished run folder"),
+    (["--run", "RUN", "--sequence", "seq000"], "no predictions for sequence 'seq000'"),
 ])
 def test_bad_input_is_one_error_and_no_file(dataset: Path, tmp_path: Path, capsys, argv, message):
     (tmp_path / "out").mkdir()
     out = tmp_path / "out" / "x.rrd"
-    argv = [a.replace("RUN", str(tmp_path / "run")) for a in argv]
+    write_run(tmp_path / "run", "seq001", make_frames(seed=1))
+    write_run(tmp_path / "unfinished", "seq001", make_frames(seed=1))
+    (tmp_path / "unfinished" / RUN_FILE).unlink()
+    argv = [a.replace("RUN", str(tmp_path / "run")).replace("UNFINISHED", str(tmp_path / "unfinished"))
+            for a in argv]
     assert main(["view", str(dataset), "--save", str(out), *argv]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
     assert list(out.parent.iterdir()) == []
+
+
+def hand_results(frames) -> list[FrameResult]:
+    """One detection per frame (the first 10 points, score 0.9) and track 7 moving +1 m in x per
+    frame, coasting in the last frame, with position sigmas 0.5, 1 and 2 m."""
+    cov = np.diag([0.25, 1.0, 4.0, 1.0, 1.0, 1.0])
+    out = []
+    for i, f in enumerate(frames):
+        clusters = np.full(len(f.points), -1, np.int32)
+        clusters[:10] = 0
+        det = Detections(center=np.array([[10.0 + i, 2.0, 3.5]], np.float32),
+                         extent=np.array([[0.6, 0.6, 0.2]], np.float32),
+                         num_points=np.array([10], np.int32), score=np.array([0.9], np.float32))
+        status = "coasting" if i == len(frames) - 1 else "confirmed"
+        track = TrackState(track_id=7, position=np.array([10.0 + i, 2.0, 5.3]), velocity=np.array([10.0, 0, 0]),
+                           covariance=cov, status=status, score=0.8)
+        out.append(FrameResult(timestamp_ns=f.timestamp_ns, clusters=clusters, detections=det,
+                               tracks=(track,)))
+    return out
+
+
+def write_run(run_dir: Path, sequence_id: str, frames) -> None:
+    (run_dir / PREDICTIONS_DIR).mkdir(parents=True)
+    with PredictionsWriter(run_dir / PREDICTIONS_DIR / f"{sequence_id}.mcap",
+                           PredictionsInfo(sequence_id=sequence_id, method="hand")) as w:
+        for r in hand_results(frames):
+            w.write(r)
+    (run_dir / RUN_FILE).write_text("method: hand\n")
+
+
+def test_run_overlay_holds_detections_tracks_trails_and_covariance(dataset: Path, tmp_path: Path):
+    frames = make_frames(seed=1)  # conftest's seq001
+    write_run(tmp_path / "run", "seq001", frames)
+    out = tmp_path / "run.rrd"
+    assert main(["view", str(dataset), "--run", str(tmp_path / "run"), "--save", str(out)]) == 0
+    verify(out)
+    recs = read_rrd(out)
+    assert list(recs) == ["ds/seq001"]  # the run predicted only seq001
+    rec = recs["ds/seq001"]
+    n = len(frames)
+    pts = rec["/world/lidar/points"]
+    for i in range(n):
+        assert pts["skyscan.Point:cluster"][i] == [0] * 10 + [-1] * (len(frames[i].points) - 10)
+    det = rec["/world/lidar/detections"]
+    assert det["Boxes3D:labels"] == [["0.90"]] * n
+    np.testing.assert_allclose(det["Boxes3D:half_sizes"], [[[0.3, 0.3, 0.1]]] * n, rtol=1e-6)
+    tracks = rec["/world/tracks"]
+    assert tracks["Points3D:labels"] == [["#7 confirmed"]] * (n - 1) + [["#7 coasting"]]
+    assert tracks["skyscan.Track:status"][-1] == ["coasting"]
+    trails = rec["/world/tracks/trails"]["LineStrips3D:strips"]
+    for i in range(n):  # the trail holds every position so far: x = 10, 11, ... 10 + i
+        (strip,) = trails[i]
+        np.testing.assert_allclose(strip, [[10.0 + k, 2.0, 5.3] for k in range(i + 1)], rtol=1e-6)
+    ell = rec["/world/tracks/covariance"]
+    for i in range(n):  # one-sigma half-axes sqrt(0.25), sqrt(1), sqrt(4)
+        np.testing.assert_allclose(sorted(ell["Ellipsoids3D:half_sizes"][i][0]), [0.5, 1.0, 2.0], rtol=1e-6)
+        np.testing.assert_allclose(ell["Ellipsoids3D:centers"][i][0], [10.0 + i, 2.0, 5.3], rtol=1e-6)
 
 
 def test_save_wants_an_rrd_name(dataset: Path, tmp_path: Path, capsys):
