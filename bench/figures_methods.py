@@ -1,0 +1,156 @@
+"""The paper's figures that need the methods: a segmented scene (Fig. 1) and a drone's voxel
+descriptor with and without the range-dependent smoothing (Fig. 2).
+
+Scenes come from a preset's own seeds (the ``paper`` preset: HDL-64E 3 m above the objects'
+ground); the method parameters are the methods' own defaults, chosen elsewhere, never here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import matplotlib
+import matplotlib.ticker
+import numpy as np
+from matplotlib.figure import Figure
+
+from skyscan.frame import Frame
+from skyscan.taxonomy import DRONE_ID
+from ..generators.presets import resolve
+from ..generators.sequence import generate_frames
+from ..methods import rbnn, voxels
+
+#: RBNN radius and minimum cluster size: the authors' public code used 4 m and 5 points (facts.md);
+#: 4 m merges a drone with a tree it passes, so the figure uses the smallest radius that keeps a
+#: canopy whole at 20 m on the HDL-64E (0.33° between beams is 0.12 m there) with margin.
+RBNN_RADIUS_M = 1.0
+RBNN_MIN_SIZE = 5
+#: Fig. 1's 3D view stretches height, since a paper scene is 50 m wide and a few metres high.
+Z_STRETCH = 3.0
+#: The far range of Fig. 2's third panel, m: the blur the descriptor would get there.
+FAR_M = 60.0
+#: A drone needs this many returns to be drawn: enough to show its shape.
+MIN_DRONE_POINTS = 40
+
+
+@dataclass(frozen=True)
+class DroneScene:
+    """A scanned scene and one well-scanned drone in it (``track_id``), world frame."""
+
+    frame: Frame
+    xyz_world: np.ndarray
+    track_id: int
+
+
+def find_drone_scene(preset: str = "paper", tries: int = 200, min_objects: int = 4) -> DroneScene:
+    """The first scene of the preset's seed sequence with a drone of at least :data:`MIN_DRONE_POINTS`
+    returns and at least ``min_objects`` scanned objects."""
+    cfg, _ = resolve(preset)
+    group = cfg.groups[0]
+    for seed in np.random.SeedSequence(cfg.seed).spawn(tries):
+        frame = next(generate_frames(group, seed))
+        drones = [o for o in frame.objects if o.class_id == DRONE_ID and o.num_points >= MIN_DRONE_POINTS]
+        scanned = sum(o.num_points >= RBNN_MIN_SIZE for o in frame.objects)
+        if drones and scanned >= min_objects:
+            pose = np.asarray(frame.sensor_pose)
+            xyz = frame.points.xyz.astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
+            return DroneScene(frame, xyz, drones[0].track_id)
+    raise RuntimeError(f"no drone with {MIN_DRONE_POINTS} points in {tries} scenes of {preset!r}")
+
+
+def _metric_axes(ax, xyz: np.ndarray, z_stretch: float) -> None:
+    """Axis limits at the data; x and y to scale, z stretched by ``z_stretch``."""
+    lo, hi = xyz.min(axis=0) - 0.5, xyz.max(axis=0) + 0.5
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], z_stretch * (hi[2] - lo[2])))
+    ax.zaxis.set_major_locator(matplotlib.ticker.MaxNLocator(3))
+
+
+def plot_segmented_scene(scene: DroneScene) -> Figure:
+    """Fig. 1: every RBNN cluster in its own colour, the drone's cluster grey (as in the paper)."""
+    xyz = scene.xyz_world
+    labels = rbnn.rbnn(xyz, RBNN_RADIUS_M, RBNN_MIN_SIZE)
+    drone_pts = scene.frame.points.instance == scene.track_id
+    is_drone = np.isin(labels, np.unique(labels[drone_pts & (labels >= 0)]))
+    cmap = matplotlib.colormaps["tab10"]
+    colors = np.array([cmap(int(c) % 10) for c in np.maximum(labels, 0)])
+    colors[labels < 0] = (0, 0, 0, 0.25)
+    colors[is_drone] = (0.4, 0.4, 0.4, 1.0)
+    size = np.where(is_drone, 9.0, 3.0)
+    fig = Figure(figsize=(10, 4.8), layout="constrained")
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.scatter(xyz[:, 0], xyz[:, 1], xyz[:, 2], c=colors, s=size, depthshade=False, linewidths=0)
+    _metric_axes(ax, xyz, Z_STRETCH)
+    ax.set_title(f"z stretched {Z_STRETCH:g}x", fontsize=9)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    top = fig.add_subplot(1, 2, 2)
+    top.scatter(xyz[:, 0], xyz[:, 1], c=colors, s=size, linewidths=0)
+    centre = xyz[drone_pts].mean(axis=0)
+    top.annotate("drone", centre[:2], xytext=(15, 15), textcoords="offset points",
+                 arrowprops={"arrowstyle": "->"}, fontsize=9)
+    top.plot(0, 0, marker="^", color="k", ms=6)
+    top.set_aspect("equal")
+    top.set_xlabel("x (m)")
+    top.set_ylabel("y (m)")
+    top.set_title("from above (triangle: the sensor)", fontsize=9)
+    top.grid(alpha=0.3)
+    fig.suptitle(f"Fig. 1: a paper scene segmented by RBNN (r = {RBNN_RADIUS_M} m, at least "
+                 f"{RBNN_MIN_SIZE} points): {int(labels.max()) + 1} clusters; the grey one is the drone",
+                 fontsize=10)
+    return fig
+
+
+def drone_descriptors(scene: DroneScene, far_m: float = FAR_M) -> dict[str, np.ndarray]:
+    """The drone's voxel grid: unsmoothed, smoothed for its range, and smoothed as if ``far_m`` away.
+
+    The descriptor is the methods' default :class:`~skyscan.methods.voxels.VoxelConfig`,
+    gravity-aligned (the sensor pose's rotation); "unsmoothed" sets both σ terms to 0.
+    """
+    pts = scene.frame.points
+    xyz = pts.xyz[pts.instance == scene.track_id].astype(np.float64)
+    owner = np.zeros(len(xyz), np.int64)
+    rotation = np.asarray(scene.frame.sensor_pose)[:3, :3]
+    cfg = voxels.VoxelConfig()
+    rng_m = float(np.linalg.norm(xyz.mean(axis=0)))
+    flat = replace(cfg, sigma0_m=0.0, sigma_per_m=0.0)
+    return {
+        "range_m": np.float64(rng_m),
+        "raw": voxels.describe(xyz, owner, 1, np.array([rng_m]), flat, rotation)[0],
+        "smoothed": voxels.describe(xyz, owner, 1, np.array([rng_m]), cfg, rotation)[0],
+        "far": voxels.describe(xyz, owner, 1, np.array([far_m]), cfg, rotation)[0],
+    }
+
+
+def plot_voxel_descriptor(scene: DroneScene) -> Figure:
+    """Fig. 2: the drone's occupancy grid, smoothed with σ(its range), and with σ(:data:`FAR_M`),
+    as maximum projections from above (x-y) and from the side (x-z), on one colour scale."""
+    d = drone_descriptors(scene)
+    cfg = voxels.VoxelConfig()
+    occupied = np.argwhere(d["far"] > 0.02 * d["far"].max())
+    lo = np.maximum(occupied.min(axis=0) - 1, 0)
+    hi = np.minimum(occupied.max(axis=0) + 2, cfg.size)
+    sigma = lambda r: (cfg.sigma0_m + cfg.sigma_per_m * r) / cfg.voxel_m  # noqa: E731, in voxels
+    rng_m = float(d["range_m"])
+    n = int((scene.frame.points.instance == scene.track_id).sum())
+    fig = Figure(figsize=(10, 5.6), layout="constrained")
+    axes = fig.subplots(2, 3)
+    panels = (("raw", f"occupancy, no smoothing ({int((d['raw'] > 0).sum())} voxels)"),
+              ("smoothed", f"smoothed for its range: σ = {sigma(rng_m):.2f} voxels"),
+              ("far", f"as if {FAR_M:.0f} m away: σ = {sigma(FAR_M):.2f} voxels"))
+    for k, (key, title) in enumerate(panels):
+        g = d[key][lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+        for row, (axis, ylabel) in enumerate(((2, "y (voxel)"), (1, "z (voxel)"))):
+            im = axes[row, k].imshow(g.max(axis=axis).T, origin="lower", cmap="viridis", vmin=0, vmax=1,
+                                     interpolation="nearest")
+            axes[row, k].set_xlabel("x (voxel)")
+            axes[row, k].set_ylabel(ylabel)
+        axes[0, k].set_title(title, fontsize=9)
+    fig.colorbar(im, ax=axes, shrink=0.8, label="grid value (maximum along the view; each grid's peak is 1)")
+    fig.suptitle(f"Fig. 2: voxel descriptor of a drone ({n} points, {rng_m:.1f} m away; {cfg.size}³ "
+                 f"grid of {cfg.voxel_m} m voxels, σ(r) = {cfg.sigma0_m} m + {cfg.sigma_per_m}·r); "
+                 "top: from above, bottom: from the side", fontsize=9)
+    return fig

@@ -1,0 +1,94 @@
+"""``skyscan figures``: PNGs written whole, a figure whose method is missing says so, plots show their data."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skyscan.bench import figures
+from skyscan.bench.cli import main
+from skyscan.bench.figures_data import plot_range, plot_tilt
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _tiny_figure():
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 1))
+    fig.subplots().plot([0, 1], [1, 0])
+    return fig
+
+
+def test_save_png_writes_a_whole_png_of_the_figure_size(tmp_path: Path):
+    import matplotlib.image
+
+    path = tmp_path / "f.png"
+    figures.save_png(_tiny_figure(), path)
+    assert path.read_bytes()[:8] == PNG_MAGIC
+    assert matplotlib.image.imread(path).shape[:2] == (1 * figures.DPI, 2 * figures.DPI)
+    assert [p.name for p in tmp_path.iterdir()] == ["f.png"]  # no temporary left behind
+
+
+def test_a_figure_whose_method_is_missing_is_not_drawn_and_says_what_it_needs(tmp_path: Path, capsys,
+                                                                            monkeypatch):
+    drawn = []
+    specs = (figures.FigureSpec("ok", "drawn", (), lambda: drawn.append(1) or _tiny_figure()),
+             figures.FigureSpec("later", "not drawn", ("skyscan.methods.not_landed",), _tiny_figure))
+    monkeypatch.setattr(figures, "FIGURES", specs)
+    assert main(["figures", "--out", str(tmp_path), "--no-progress"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == ("skyscan figures: error: not drawn: later needs skyscan.methods.not_landed, "
+                       "which has not landed in this version of skyscan")
+    assert drawn == [1] and sorted(p.name for p in tmp_path.iterdir()) == ["ok.png"]
+
+
+def test_unknown_figure_is_one_error(tmp_path: Path, capsys):
+    assert main(["figures", "--out", str(tmp_path), "--only", "fig9"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown figure(s) fig9" in err[0] and "fig1-segmented-scene" in err[0]
+
+
+def test_every_figure_names_modules_that_exist_or_are_announced():
+    for spec in figures.FIGURES:
+        assert all(m.startswith("skyscan.") for m in spec.needs), spec.name
+
+
+def test_tilt_plot_shows_the_shares_in_percent():
+    data = {0.0: {"drones": 10, "scanned": 0.1, "any": 0.3}, 10.0: {"drones": 10, "scanned": 0.2, "any": 0.5}}
+    ax = plot_tilt(data).axes[0]
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), [10, 20])
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), [30, 50])
+    assert "10 drones" in ax.get_title()
+
+
+def test_range_plot_draws_one_line_per_sensor_and_zero_at_the_floor():
+    from skyscan.bench.sensor_table import RANGES_M, SPANS_M
+
+    table = {(s, r): (100.0 / r, 1.0) for s in SPANS_M for r in RANGES_M}
+    table[(SPANS_M[0], RANGES_M[-1])] = (0.0, 0.0)
+    axes = plot_range({"a": table, "b": table}).axes
+    assert len(axes) == len(SPANS_M) and len(axes[0].lines) == 2 + 1  # two sensors, the 5-point line
+    y = axes[0].lines[0].get_ydata()
+    np.testing.assert_allclose(y[:-1], [100.0 / r for r in RANGES_M[:-1]])
+    assert y[-1] == pytest.approx(0.05)
+
+
+@pytest.mark.slow
+def test_fig2_descriptor_smoothing_spreads_the_drone():
+    from skyscan.bench.figures_methods import MIN_DRONE_POINTS, drone_descriptors, find_drone_scene
+
+    scene = find_drone_scene()
+    drone = next(o for o in scene.frame.objects if o.track_id == scene.track_id)
+    assert drone.class_id == 1 and drone.num_points >= MIN_DRONE_POINTS
+    # the paper preset's mount: upright, 3 m above the objects' ground
+    pose = np.asarray(scene.frame.sensor_pose)
+    np.testing.assert_allclose(scene.xyz_world[:, 2], scene.frame.points.xyz[:, 2] + pose[2, 3], atol=1e-5)
+    d = drone_descriptors(scene)
+    assert set(np.unique(d["raw"])) == {0.0, 1.0}
+    assert d["smoothed"].max() == pytest.approx(1.0) and d["far"].max() == pytest.approx(1.0)  # peak 1
+    occupied = d["raw"] > 0
+    assert (d["far"][occupied] > 0).all()  # the blur spreads the drone, never loses a voxel of it
+    assert (d["far"] > 0.01).sum() > 3 * occupied.sum()
