@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
 from skyscan.frame import POINT_FIELDS, Frame
@@ -48,6 +49,13 @@ TRACK_ARCHETYPE = "skyscan.Track"
 
 #: Track colours by status, RGB 0-255: coasting stands out from measured tracks.
 STATUS_COLORS = {"tentative": (255, 210, 0), "confirmed": (0, 200, 255), "coasting": (255, 120, 0)}
+
+
+def _dynamic_columns(archetype: str, components: dict[str, np.ndarray | list]) -> rr.ComponentColumnList:
+    """``DynamicArchetype.columns`` of flat arrays, handed over as Arrow arrays: given NumPy arrays,
+    rerun-sdk 0.41 first turns them into one Python list per element (~1 µs a point)."""
+    return rr.DynamicArchetype.columns(archetype=archetype, components={
+        k: pa.array(v) for k, v in components.items()})
 
 
 def annotation_context() -> rr.AnnotationContext:
@@ -85,7 +93,7 @@ def point_columns(frames: Sequence[Frame], clusters: Sequence[np.ndarray] | None
     if clusters is not None:
         fields["cluster"] = np.concatenate(clusters).astype(np.int32)
     points = rr.Points3D.columns(positions=cat["xyz"], class_ids=cat["class_id"].astype(np.uint16))
-    extra = rr.DynamicArchetype.columns(archetype=POINT_ARCHETYPE, components=fields)
+    extra = _dynamic_columns(POINT_ARCHETYPE, fields)
     return [*points.partition(lengths), *extra.partition(lengths)]
 
 
@@ -100,7 +108,7 @@ def label_columns(frames: Sequence[Frame]) -> list:
         class_ids=np.array([o.class_id for o in objs], dtype=np.uint16),
         labels=[f"{class_by_id(o.class_id).name} #{o.track_id}" for o in objs],
         show_labels=np.ones(len(objs), dtype=bool))
-    fields = rr.DynamicArchetype.columns(archetype=LABEL_ARCHETYPE, components={
+    fields = _dynamic_columns(LABEL_ARCHETYPE, {
         "track_id": np.array([o.track_id for o in objs], dtype=np.uint32),
         "num_points": np.array([o.num_points for o in objs], dtype=np.uint32),
         "visible": np.array([o.visible for o in objs], dtype=bool),
@@ -119,7 +127,7 @@ def detection_columns(detections: Sequence[Detections]) -> list:
     colors = np.stack([255 * red, 255 * (1 - red), np.full_like(red, 80)], axis=1).astype(np.uint8)
     boxes = rr.Boxes3D.columns(centers=cat["center"], half_sizes=cat["extent"] / 2, colors=colors,
                                labels=[f"{s:.2f}" for s in score])
-    fields = rr.DynamicArchetype.columns(archetype=DETECTION_ARCHETYPE, components={
+    fields = _dynamic_columns(DETECTION_ARCHETYPE, {
         "score": score, "num_points": cat["num_points"].astype(np.int32)})
     return [*boxes.partition(lengths), *fields.partition(lengths)]
 
@@ -164,7 +172,7 @@ def track_columns(tracks: Sequence[Sequence[TrackState]], trail_frames: int,
         if flat else ((), ())
     ell = rr.Ellipsoids3D.columns(centers=pos, half_sizes=np.array(axes, np.float32).reshape(-1, 3),
                                   quaternions=np.array(quats, np.float32).reshape(-1, 4), colors=colors)
-    fields = rr.DynamicArchetype.columns(archetype=TRACK_ARCHETYPE, components={
+    fields = _dynamic_columns(TRACK_ARCHETYPE, {
         "track_id": np.array([t.track_id for t in flat], dtype=np.uint32),
         "status": [t.status for t in flat],
         "score": np.array([t.score for t in flat], dtype=np.float32),
