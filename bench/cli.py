@@ -1,7 +1,6 @@
 """The ``skyscan`` command line (the contract is in DESIGN.md).
 
-Errors are one line on stderr and exit status 1; ``--verbose`` adds the traceback. Subcommands whose
-part of skyscan has not landed yet say so and exit 1.
+Errors are one line on stderr and exit status 1; ``--verbose`` adds the traceback.
 """
 
 from __future__ import annotations
@@ -12,17 +11,8 @@ import sys
 import traceback
 from pathlib import Path
 
-from skyscan.errors import NotAvailableError, SkyscanError
+from skyscan.errors import SkyscanError
 from skyscan.version import FORMAT_VERSION, __version__
-
-_PENDING = {
-    "view": "the Rerun viewer and .rrd export",
-}
-
-
-def _not_yet(args: argparse.Namespace) -> int:
-    raise NotAvailableError(f"'skyscan {args.command}' is not available yet: {_PENDING[args.command]} "
-                            "has not landed in this version of skyscan")
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -65,6 +55,18 @@ def _preset_names() -> list[str]:
         return preset_names()
     except Exception:  # the help text must never fail
         return []
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .view import run_view
+
+    return run_view(args)
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    from .figures import run_figures
+
+    return run_figures(args)
 
 
 def _cmd_perf(args: argparse.Namespace) -> int:
@@ -118,10 +120,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_bench_commands(sub, common)
 
     vw = sub.add_parser("view", parents=[common], help="open a dataset (and a run) in Rerun")
-    vw.add_argument("path", type=Path)
-    vw.add_argument("--run", type=Path)
-    vw.add_argument("--save", type=Path)
-    vw.set_defaults(func=_not_yet)
+    vw.add_argument("path", type=Path, help="a dataset folder or one sequence .mcap")
+    vw.add_argument("--run", type=Path, help="a run folder over that dataset: overlay its predictions")
+    vw.add_argument("--save", type=Path, metavar="FILE.rrd",
+                    help="write the recordings to this .rrd instead of spawning a viewer")
+    vw.add_argument("--sequence", action="append", metavar="ID",
+                    help="only this sequence (repeatable; default: all)")
+    vw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    vw.set_defaults(func=_cmd_view)
+
+    fg = sub.add_parser("figures", parents=[common], help="regenerate the README's figures (PNG)")
+    fg.add_argument("--out", type=Path, default=Path("docs/figures"), help="folder for the PNGs")
+    fg.add_argument("--only", nargs="*", metavar="NAME", help="only these figures (default: all)")
+    fg.add_argument("--no-progress", action="store_true", help="no progress bar")
+    fg.set_defaults(func=_cmd_figures)
 
     from .interop.commands import add_parsers as add_interop_parsers
 
