@@ -11,6 +11,8 @@ from typing import Literal
 TEST_POOL_SEED_OFFSET = 1_000_003
 
 SensorName = Literal["hdl64e", "vlp16", "os128", "dome64"]
+Airframe = Literal["quadcopter", "hexacopter", "octocopter", "fixed_wing", "vtol"]
+MountedKind = Literal["pole_top", "sign", "lamp_head"]
 Scenario = Literal["static", "linear", "maneuver", "canopy_pass", "crossing", "range_sweep"]
 
 
@@ -68,6 +70,58 @@ class SensorConfig:
 
 
 @dataclass(frozen=True)
+class ConfuserConfig:
+    """Drone-sized things that are not drones (``confusers.py``); counts are inclusive (min, max)
+    per scene, all off by default.
+
+    ``birds`` fly at ``bird_altitude_m`` and ``bird_speed_mps``, a ``gliding_fraction`` of them
+    circling on still wings, the rest flapping; wingspans from ``bird_span_m``, airframes of the
+    body and wings from a pool of ``pool_size`` (seeded by ``pool_seed``). ``balloons`` drift at
+    ``balloon_drift_mps``. ``mounted``: pole tops, signs and lamp heads (``mounted_kinds``) of
+    ``mounted_size_m`` on poles whose top is at ``mounted_height_m``; the pole is an object of its
+    own (class ``pole``). ``branches``: loose branches hanging at the edge of a tree's canopy (or in
+    the air where the scene has no tree). In sequences of several frames, birds and balloons keep
+    within ``keep_within_m`` of the sensor (horizontally).
+    """
+
+    birds: tuple[int, int] = (0, 0)
+    bird_span_m: tuple[float, float] = (0.3, 1.6)
+    bird_altitude_m: tuple[float, float] = (1.0, 12.5)
+    bird_speed_mps: tuple[float, float] = (5.0, 15.0)
+    gliding_fraction: float = 0.3
+    balloons: tuple[int, int] = (0, 0)
+    balloon_diameter_m: tuple[float, float] = (0.3, 1.0)
+    balloon_altitude_m: tuple[float, float] = (1.0, 12.5)
+    balloon_drift_mps: tuple[float, float] = (0.0, 3.0)
+    mounted: tuple[int, int] = (0, 0)
+    mounted_kinds: tuple[MountedKind, ...] = ("pole_top", "sign", "lamp_head")
+    mounted_size_m: tuple[float, float] = (0.4, 1.6)
+    mounted_height_m: tuple[float, float] = (2.0, 8.0)
+    branches: tuple[int, int] = (0, 0)
+    branch_length_m: tuple[float, float] = (0.5, 2.0)
+    keep_within_m: float = 25.0
+    pool_size: int = 64
+    pool_seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("birds", "balloons", "mounted", "branches"):
+            lo, hi = getattr(self, name)
+            if not 0 <= lo <= hi:
+                raise ValueError(f"{name} must be a range 0 <= min <= max, got {[lo, hi]}")
+        if not 0.0 <= self.gliding_fraction <= 1.0:
+            raise ValueError(f"gliding_fraction must be in [0, 1], got {self.gliding_fraction}")
+        if self.mounted[1] > 0 and not self.mounted_kinds:
+            raise ValueError("mounted_kinds is empty but mounted asks for some")
+        if self.pool_size < 1:
+            raise ValueError(f"pool_size must be >= 1, got {self.pool_size}")
+
+    @property
+    def any(self) -> bool:
+        """Whether a scene can have any confuser at all."""
+        return any(n[1] > 0 for n in (self.birds, self.balloons, self.mounted, self.branches))
+
+
+@dataclass(frozen=True)
 class SceneConfig:
     """The random layout: counts are inclusive (min, max) ranges, sizes and heights in metres.
 
@@ -78,7 +132,10 @@ class SceneConfig:
     (each from the tree ranges, seeded by ``tree_pool_seed``) and placed with a random yaw, so that
     each tree's mesh and ray-casting structure is built once per worker; 0 makes every tree unique.
     Drones likewise come from a pool of ``drone_pool_size`` unit-span airframes (quad and hexa), each
-    scaled to a span drawn from ``drone_span_m``.
+    scaled to a span drawn from ``drone_span_m``; with ``airframes`` given, the pool draws from
+    those kinds instead (``airframes.py``: quadcopter, hexacopter, octocopter, fixed_wing, vtol;
+    repeat a kind to weight it), a ``payload_fraction`` of them with a payload and a
+    ``landing_gear_fraction`` with landing gear. ``confusers``: birds, balloons and clutter.
     """
 
     field_size_m: float = 50.0
@@ -99,6 +156,10 @@ class SceneConfig:
     hexacopter_fraction: float = 0.3
     drone_pool_size: int = 64
     drone_pool_seed: int = 0
+    airframes: tuple[Airframe, ...] = ()
+    payload_fraction: float = 0.0
+    landing_gear_fraction: float = 0.0
+    confusers: ConfuserConfig = field(default_factory=ConfuserConfig)
     margin_m: float = 0.5
     ground: bool = False
     max_tries: int = 200

@@ -63,10 +63,13 @@ def splits(cfg: GeneratorConfig) -> dict[str, list[str]]:
 
 
 def test_pools(group: GroupConfig) -> GroupConfig:
-    """The group with the test split's own tree and drone pools."""
+    """The group with the test split's own tree, drone and bird pools."""
     scene = dataclasses.replace(group.scene,
                                 tree_pool_seed=group.scene.tree_pool_seed + TEST_POOL_SEED_OFFSET,
-                                drone_pool_seed=group.scene.drone_pool_seed + TEST_POOL_SEED_OFFSET)
+                                drone_pool_seed=group.scene.drone_pool_seed + TEST_POOL_SEED_OFFSET,
+                                confusers=dataclasses.replace(
+                                    group.scene.confusers,
+                                    pool_seed=group.scene.confusers.pool_seed + TEST_POOL_SEED_OFFSET))
     return dataclasses.replace(group, scene=scene)
 
 

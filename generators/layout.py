@@ -9,7 +9,7 @@ import numpy as np
 from skyscan.errors import LayoutError
 from skyscan.taxonomy import DRONE_ID
 
-from . import meshes
+from . import airframes, meshes
 from .config import SceneConfig
 from .meshes import ObjectMesh
 from .scene import Body, SceneObject, boxes_overlap
@@ -41,7 +41,19 @@ def random_drone(rng: np.random.Generator, cfg: SceneConfig) -> Body:
         rotors = 6 if rng.random() < cfg.hexacopter_fraction else 4
         return Body(meshes.drone(rng, span, rotors))
     k = int(rng.integers(cfg.drone_pool_size))
+    if cfg.airframes:
+        return Body(_pool_airframe(cfg.airframes, cfg.payload_fraction, cfg.landing_gear_fraction,
+                                   cfg.drone_pool_seed, k), span)
     return Body(_pool_drone(cfg.hexacopter_fraction, cfg.drone_pool_seed, k), span)
+
+
+@lru_cache(maxsize=512)
+def _pool_airframe(kinds: tuple[str, ...], payload_fraction: float, gear_fraction: float, seed: int,
+                   k: int) -> ObjectMesh:
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 3, k]))
+    kind = kinds[int(rng.integers(len(kinds)))]
+    return airframes.airframe(rng, kind, payload=bool(rng.random() < payload_fraction),
+                              gear=bool(rng.random() < gear_fraction))
 
 
 @lru_cache(maxsize=512)

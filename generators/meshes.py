@@ -1,4 +1,5 @@
-"""Procedural meshes: trees with gappy canopies, primitives, and multirotor drones.
+"""Procedural meshes: trees with gappy canopies, primitives, and multirotor drones (more airframes,
+birds and clutter: ``airframes.py``, ``birds.py``, ``clutter.py``).
 
 Every mesh is built in its own local frame from trimesh's primitives (cached unit shapes, scaled and
 placed with NumPy, so that a scene's meshes cost well under a millisecond each). Ground objects have
@@ -204,14 +205,20 @@ def primitive(rng: np.random.Generator, kind: str, size_m: float) -> ObjectMesh:
     return b.build(kind, kind)
 
 
-def drone(rng: np.random.Generator, span_m: float, rotors: int = 4) -> ObjectMesh:
-    """A multirotor (4 = quadcopter, 6 = hexacopter): body, arms, motors, two-blade propellers.
+MULTIROTOR_KINDS = {4: "quadcopter", 6: "hexacopter", 8: "octocopter"}
 
-    ``span_m`` is the overall width, tip of one propeller to the tip of the opposite one.
+
+def drone(rng: np.random.Generator, span_m: float, rotors: int = 4,
+          reflectivity: tuple[float, float] | None = None) -> ObjectMesh:
+    """A multirotor (4 = quadcopter, 6 = hexacopter, 8 = octocopter): body, arms, motors,
+    two-blade propellers.
+
+    ``span_m`` is the overall width, tip of one propeller to the tip of the opposite one;
+    ``reflectivity`` the albedo range to draw from (default: the ``drone`` material).
     """
     b = _Builder()
-    r = _uniform(rng, REFLECTIVITY["drone"])
-    prop_r = span_m * (0.22 if rotors == 4 else 0.17)
+    r = _uniform(rng, REFLECTIVITY["drone"] if reflectivity is None else reflectivity)
+    prop_r = span_m * {4: 0.22, 6: 0.17, 8: 0.13}[rotors]
     arm_len = span_m / 2 - prop_r
     body = np.array([0.28, 0.22, 0.10]) * span_m
     b.part(_template("box"), body, reflectivity=r)
@@ -227,4 +234,4 @@ def drone(rng: np.random.Generator, span_m: float, rotors: int = 4) -> ObjectMes
         blade = rng.uniform(0, np.pi)
         b.part(_template("box"), (2 * prop_r, 0.12 * prop_r, 0.01 * span_m), _rot_z(blade),
                tip + [0, 0, 0.065 * span_m], reflectivity=r)
-    return b.build("drone", "quadcopter" if rotors == 4 else "hexacopter")
+    return b.build("drone", MULTIROTOR_KINDS[rotors])

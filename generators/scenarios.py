@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import GroupConfig, MotionConfig
+from .confusers import confuser_objects
 from .layout import object_meshes, place, random_drone, random_tree_mesh
 from .scene import SceneObject
 from .trajectories import Segment, Trajectory, linear, static
@@ -126,12 +127,16 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
 
 def build_objects(rng: np.random.Generator, group: GroupConfig, duration_s: float,
                   frame_times_s: np.ndarray) -> list[SceneObject]:
-    """All objects of one sequence: the scenario's, then the random background around them."""
+    """All objects of one sequence: the scenario's, the random background around them, then the
+    confusers."""
     objs = scenario_objects(rng, group, duration_s)
     if group.background or group.scenario == "static":
         with_drones = group.scenario == "static"
         bg = object_meshes(rng, group.scene, drones=with_drones)
         objs += place(rng, group.scene, bg, fixed=objs, first_track_id=len(objs) + 1,
                       sweep_times=frame_times_s)
+    if group.scene.confusers.any:  # birds, balloons and clutter (drawn only when asked for)
+        first = max((o.track_id for o in objs), default=0) + 1
+        objs += confuser_objects(rng, group.scene, objs, first, duration_s, frame_times_s)
     return objs
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -26,6 +26,14 @@ def yaw_matrices(yaw: np.ndarray) -> np.ndarray:
     return R
 
 
+class Joint(Protocol):
+    """The pose of a moving part (a bird's wing) in its body's frame, as a function of time."""
+
+    def local_pose(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rotations (N, 3, 3) and translations (N, 3), body units, at times t (s): a part point
+        ``x`` is at ``R @ x + c`` in the body's (unscaled) frame."""
+
+
 @dataclass(frozen=True, eq=False)
 class SceneObject:
     """One labelled object of a scene.
@@ -33,16 +41,25 @@ class SceneObject:
     The pose at time t (s, from the sequence start) maps local mesh coordinates to the world:
     ``x_world = Rz(yaw(t)) @ (scale * x_local) + position(t)``. A uniform ``scale`` lets one mesh
     (and its ray-casting structure) serve objects of many sizes.
+
+    An articulated object (a bird: body and two wings) is several scene objects with one
+    ``track_id``: the body, and each part with a ``joint`` that moves it in the body's frame,
+    ``x_world = Rz(yaw(t)) @ (scale * (R_j(t) @ x_local + c_j(t))) + position(t)``, and
+    ``labelled=False``, so that the track has one label: the body's, which holds the moving
+    ``parts`` so that its box encloses them where they are at the label's instant.
     """
 
     track_id: int
     mesh: ObjectMesh
     trajectory: Trajectory
     scale: float = 1.0
+    joint: Joint | None = None
+    labelled: bool = True
+    parts: tuple[SceneObject, ...] = ()
     _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
-        self._cache["moving"] = not self.trajectory.is_static
+        self._cache["moving"] = not self.trajectory.is_static or self.joint is not None
 
     @property
     def class_id(self) -> int:
@@ -54,6 +71,11 @@ class SceneObject:
 
     def pose(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Rotations (N, 3, 3) and translations (N, 3) at times t."""
+        if self.joint is not None:
+            pos, yaw, _ = self.trajectory.state(t)
+            Rz = yaw_matrices(yaw)
+            Rj, cj = self.joint.local_pose(np.atleast_1d(np.asarray(t, float)))
+            return Rz @ Rj, pos + self.scale * np.einsum("nij,nj->ni", Rz, cj)
         if not self.moving:
             if "pose" not in self._cache:
                 pos, yaw, _ = self.trajectory.state([0.0])
@@ -86,9 +108,20 @@ class SceneObject:
         """Radius of the bounding sphere about the local origin."""
         return self.scale * self.mesh.radius
 
+    def local_bounds(self, t: float) -> np.ndarray:
+        """(2, 3) bounds in the local (unscaled) frame of the mesh and its ``parts`` at time t."""
+        if not self.parts:
+            return self.mesh.bounds
+        pts = [_corners(self.mesh.bounds)]
+        for p in self.parts:
+            Rj, cj = p.joint.local_pose(np.array([float(t)]))
+            pts.append(_corners(p.mesh.bounds) @ Rj[0].T + cj[0])
+        pts = np.concatenate(pts)
+        return np.stack([pts.min(axis=0), pts.max(axis=0)])
+
     def box(self, t: float) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """World oriented box at time t: centre (3,), size (3,), yaw (rad), velocity (3,)."""
-        lo, hi = self.scale * self.mesh.bounds
+        lo, hi = self.scale * self.local_bounds(t)
         if self.moving:
             pos, yaw, vel = self.trajectory.state([t])
             R, c, yaw, vel = yaw_matrices(yaw)[0], pos[0], float(yaw[0]), vel[0]

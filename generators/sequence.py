@@ -59,6 +59,8 @@ def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep
     order = np.argsort(points.instance, kind="stable")
     inst_sorted = points.instance[order]
     for o in objects:
+        if not o.labelled:  # a moving part (a wing): its points count for its body's label
+            continue
         lo, hi = np.searchsorted(inst_sorted, [o.track_id, o.track_id + 1])
         n = int(hi - lo)
         t_ns = int(np.median(points.t_offset_ns[order[lo:hi]])) if n else sweep_ns // 2
