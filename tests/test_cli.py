@@ -45,12 +45,5 @@ def test_error_is_one_line_and_verbose_adds_traceback(tmp_path: Path):
     assert out.returncode == 1 and "Traceback" in out.stderr
 
 
-@pytest.mark.parametrize("argv", [["run", "m", "--dataset", "d", "--out", "o"], ["evaluate", "r"],
-                                  ["bench", "quick", "--out", "o"]])
-def test_pending_subcommands_say_so(argv, capsys):
-    assert main(argv) == 1
-    assert "is not available yet" in capsys.readouterr().err
-
-
 def test_methods_lists_without_error(capsys):
     assert main(["methods"]) == 0
