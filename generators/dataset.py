@@ -17,16 +17,20 @@ from pathlib import Path
 import numpy as np
 
 from skyscan.config import config_sha256, dump_yaml, to_dict
-from skyscan.errors import DatasetExistsError, NotAvailableError, SkyscanError
+from skyscan.errors import DatasetExistsError, LayoutError, NotAvailableError, SkyscanError
 from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecord, SequenceWriter, \
     load_manifest
 from skyscan.frame import SequenceInfo
 from skyscan.version import FORMAT_VERSION, __version__
 
 from .config import TEST_POOL_SEED_OFFSET, GeneratorConfig, GroupConfig
-from .sequence import frame_period_ns, generate_frames
+from .sequence import EPOCH_NS, frame_period_ns, generate_frames
 
 GENERATOR_NAME = "skyscan.generators"
+#: Track ids of sequence j are ``j * TRACK_STRIDE + 1 ...``: unique across a dataset.
+TRACK_STRIDE = 1000
+#: Licence of generated datasets (SPDX).
+DATA_LICENCE = "CC-BY-4.0"
 
 
 @dataclass(frozen=True)
@@ -39,11 +43,39 @@ class SequenceJob:
     path: Path
     info: SequenceInfo
     config_yaml: str
+    start_ns: int = EPOCH_NS
+    track_offset: int = 0
 
 
 def plan(cfg: GeneratorConfig) -> list[tuple[str, GroupConfig]]:
     """(sequence id, group) of every sequence, in the dataset's order."""
     return [(f"{g.name}-{j:05d}", g) for g in cfg.groups for j in range(g.count)]
+
+
+def start_times(cfg: GeneratorConfig) -> list[int]:
+    """First sweep time of every sequence in plan order (ns): each starts on a whole second, at
+    least one second after the previous one ends, so sequences never overlap in time."""
+    starts, t = [], EPOCH_NS
+    for _, g in plan(cfg):
+        starts.append(t)
+        t += (-(-g.frames * frame_period_ns(g) // 1_000_000_000) + 1) * 1_000_000_000
+    return starts
+
+
+def datasheet(cfg: GeneratorConfig) -> dict[str, str]:
+    """What a generated dataset is, how it was made, and its known limits."""
+    groups = ", ".join(f"{g.count} x {g.frames} frame(s) {g.scenario} ({g.sensor.model})"
+                       for g in cfg.groups)
+    return {
+        "what": f"Synthetic LiDAR sweeps from a ground-based sensor with drones, trees and "
+                f"primitives: {groups}; every point and object labelled.",
+        "how": "skyscan's generator: procedural meshes ray cast with Embree, each ray at its own "
+               "firing time, from the resolved config in config and the seed.",
+        "limits": "Synthetic: procedural meshes and reflectivities; single (nearest) return, no "
+                  "beam divergence, multipath, weather or sun noise; range noise and dropout from "
+                  "a parametric model; Velodyne per-firing timing and per-laser vertical offsets "
+                  "are not modelled (all lasers of a step fire at once from the optical centre).",
+    }
 
 
 def splits(cfg: GeneratorConfig) -> dict[str, list[str]]:
@@ -75,7 +107,10 @@ def write_job(job: SequenceJob) -> SequenceRecord:
     try:
         with SequenceWriter(job.path, job.info, job.config_yaml,
                             box_lifetime_ns=frame_period_ns(job.group) * 3 // 2) as w:
-            for frame in generate_frames(job.group, job.seed):
+            for frame in generate_frames(job.group, job.seed, start_ns=job.start_ns,
+                                         track_offset=job.track_offset):
+                if any(o.track_id - job.track_offset >= TRACK_STRIDE for o in frame.objects):
+                    raise LayoutError(f"more than {TRACK_STRIDE - 1} objects in one scene")
                 w.write(frame)
     except SkyscanError as e:  # say which sequence, keep the error's type
         raise type(e)(f"sequence {job.sequence_id}: {e}") from e
@@ -113,8 +148,9 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
     planned = plan(cfg)
     split_of = {sid: name for name, ids in splits(cfg).items() for sid in ids}
     seeds = np.random.SeedSequence(cfg.seed).spawn(len(planned))
+    starts = start_times(cfg)
     jobs = []
-    for (sid, group), seed in zip(planned, seeds):
+    for j, ((sid, group), seed) in enumerate(zip(planned, seeds)):
         if sid in writer.completed:
             continue
         if cfg.disjoint_pools and split_of.get(sid) == "test":
@@ -122,7 +158,8 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
         info = SequenceInfo(sequence_id=sid, format_version=FORMAT_VERSION, skyscan_version=__version__,
                             generator=GENERATOR_NAME, preset=preset, seed=int(seed.generate_state(1)[0]),
                             config_sha256=digest, sensor=group.sensor.model)
-        jobs.append(SequenceJob(sid, group, seed, writer.sequence_path(sid), info, config_yaml))
+        jobs.append(SequenceJob(sid, group, seed, writer.sequence_path(sid), info, config_yaml,
+                                start_ns=starts[j], track_offset=j * TRACK_STRIDE))
     total, done = len(planned), len(planned) - len(jobs)
     if on_progress:
         on_progress(done, total)
@@ -153,4 +190,4 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
                         pending.add(pool.submit(write_job, nxt))
     return writer.finish(name=cfg.name, dataset_version=cfg.dataset_version, seed=cfg.seed,
                          preset=preset, config=to_dict(cfg), order=[s for s, _ in planned],
-                         splits=splits(cfg))
+                         splits=splits(cfg), licence=DATA_LICENCE, datasheet=datasheet(cfg))

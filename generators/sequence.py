@@ -10,6 +10,7 @@ The steps of :func:`generate_frames`, per sweep:
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 
 import numpy as np
@@ -25,7 +26,7 @@ from .scenarios import build_objects
 from .scene import SceneObject
 from .sensors import SensorModel, sensor_model, sweep_rays
 
-#: Timestamp of the first sweep of every sequence (2023-11-14T22:13:20Z), so that viewers show a date.
+#: Timestamp of a dataset's first sweep (2023-11-14T22:13:20Z), so that viewers show a date.
 EPOCH_NS = 1_700_000_000_000_000_000
 
 
@@ -74,10 +75,13 @@ def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep
 
 
 def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
-                    objects: list[SceneObject] | None = None) -> Iterator[Frame]:
+                    objects: list[SceneObject] | None = None, start_ns: int = EPOCH_NS,
+                    track_offset: int = 0) -> Iterator[Frame]:
     """The frames of one sequence of ``group``, reproducible from ``seed``.
 
-    ``objects`` replaces the scenario's random objects (tests build scenes by hand).
+    ``objects`` replaces the scenario's random objects (tests build scenes by hand). The first sweep
+    starts at ``start_ns``; ``track_offset`` is added to every track id (a dataset gives each
+    sequence its own start and its own ids, so that sequences opened together do not overlay).
     """
     rng = np.random.default_rng(seed)
     sensor = group.sensor
@@ -88,6 +92,9 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
     frame_t = np.arange(group.frames + 1) * period_s
     if objects is None:
         objects = build_objects(rng, group, group.frames * period_s, frame_t)
+    if track_offset:
+        objects = [dataclasses.replace(o, track_id=o.track_id + track_offset, _cache={})
+                   for o in objects]
     min_r, max_r = range_limits(group, model)
     pose = mount_pose(group)
     sweep = SweepGeometry.cached(rays, pose)
@@ -112,5 +119,5 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
         points = Points(xyz=(rays.directions[sel] * r[:, None]).astype(np.float32),
                         intensity=intensity, ring=rays.ring[sel], t_offset_ns=rays.t_offset_ns[sel],
                         instance=hits.track_id[sel], class_id=hits.class_id[sel])
-        yield Frame(timestamp_ns=EPOCH_NS + i * period_ns, sensor_pose=pose, points=points,
+        yield Frame(timestamp_ns=start_ns + i * period_ns, sensor_pose=pose, points=points,
                     objects=label_objects(objects, points, t0, period_ns, pose))
