@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from collections import Counter
 from pathlib import Path
 
-from skyscan.format import Dataset, validate_dataset
-from skyscan.taxonomy import class_by_id
+from skyscan.api import Dataset
+from skyscan.format import validate_dataset
 
 
 def dataset_summary(root: Path, min_points: int = 5) -> dict:
-    """Counts over a dataset, reading only the manifest and the label topic.
+    """Counts over a dataset, reading only the manifest and the label topic (``ds.summary()``).
 
     Returns
     -------
@@ -22,23 +21,8 @@ def dataset_summary(root: Path, min_points: int = 5) -> dict:
     """
     ds = Dataset(root)
     m = ds.manifest
-    labels, visible, scanned, points = Counter(), Counter(), Counter(), Counter()
-    tracks: dict[str, set] = {}
-    for sid in ds.sequence_ids:
-        with ds.open(sid) as r:
-            for _, objects in r.iter_objects():
-                for o in objects:
-                    name = class_by_id(o.class_id).name
-                    labels[name] += 1
-                    visible[name] += int(o.visible)
-                    scanned[name] += int(o.num_points >= min_points)
-                    points[name] += o.num_points
-                    tracks.setdefault(name, set()).add((sid, o.track_id))
-    classes = {
-        name: {"labels": labels[name], "tracks": len(tracks[name]), "visible": visible[name],
-               "scanned": scanned[name], "points": points[name]}
-        for name in sorted(labels, key=lambda n: -labels[n])
-    }
+    classes = {name: {k: int(v) for k, v in row.items()}
+               for name, row in ds.summary(min_points).iterrows()}
     return {
         "name": m.name, "dataset_version": m.dataset_version, "format_version": m.format_version,
         "skyscan_version": m.skyscan_version, "preset": m.preset, "seed": m.seed,
