@@ -64,22 +64,22 @@ def labels_table(ds: "Dataset") -> pd.DataFrame:
             rows["timestamp_ns"] += [t] * len(labels)
             objects += labels
     n = len(objects)
-    vec = {k: np.array([getattr(o, k) for o in objects], dtype=np.float64).reshape(n, -1)
-           for k in ("center", "size", "orientation", "velocity")}
+    vec = {k: np.array([getattr(o, k) for o in objects], dtype=np.float64).reshape(n, width)
+           for k, width in (("center", 3), ("size", 3), ("orientation", 4), ("velocity", 3))}
     class_id = np.array([o.class_id for o in objects], dtype=np.int64)
     cols = {
         "sequence": rows["sequence"],
         "split": [split_of.get(s, "") for s in rows["sequence"]],
         "frame": rows["frame"], "timestamp_ns": rows["timestamp_ns"],
         "track_id": [o.track_id for o in objects], "class_id": class_id,
-        "class": pd.Categorical.from_codes(class_id, _NAMES) if n else [],
+        "class": pd.Categorical.from_codes(class_id, _NAMES),
         "cx": vec["center"][:, 0], "cy": vec["center"][:, 1], "cz": vec["center"][:, 2],
         "sx": vec["size"][:, 0], "sy": vec["size"][:, 1], "sz": vec["size"][:, 2],
-        "yaw": yaw_from_quat(vec["orientation"]) if n else [],
+        "yaw": yaw_from_quat(vec["orientation"]),
         "vx": vec["velocity"][:, 0], "vy": vec["velocity"][:, 1], "vz": vec["velocity"][:, 2],
         "t_offset_ns": [o.t_offset_ns for o in objects],
         "points": [o.num_points for o in objects], "visible": [o.visible for o in objects],
-        "range": np.linalg.norm(vec["center"], axis=1) if n else [],
+        "range": np.linalg.norm(vec["center"], axis=1),
     }
     df = pd.DataFrame(cols)
     return df.astype({k: d for k, (d, _, _) in LABEL_COLUMNS.items() if k != "class"})

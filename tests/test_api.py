@@ -157,3 +157,19 @@ def test_summary_table_by_hand(dataset: Path):
     assert s.loc["tree"].to_dict() == {"tracks": 2, "labels": 6, "visible": 0, "scanned": 0,
                                        "points": 0}
     assert skyscan.open(dataset).summary(min_points=42).loc["drone", "scanned"] == 6
+
+
+def test_an_unlabelled_dataset_has_empty_tables(tmp_path: Path):
+    from skyscan.bench.interop.recording import unlabelled_points, write_recording
+    from skyscan.labels import LABEL_COLUMNS
+
+    pts = unlabelled_points(np.ones((4, 3)), np.zeros(4), np.zeros(4), np.zeros(4))
+    frames = [skyscan.Frame(10 + i, np.eye(4), pts) for i in range(2)]
+    write_recording(tmp_path / "rec", [("r", frames)], source={"test": True}, sensor="unknown",
+                    generator="tests", datasheet={})
+    ds = skyscan.open(tmp_path / "rec")
+    assert not ds.labelled and len(ds[0]) == 2
+    df = ds.labels()
+    assert df.empty and list(df.columns) == list(LABEL_COLUMNS)
+    assert ds.summary().empty and list(ds.summary().columns) == ["tracks", "labels", "visible",
+                                                                 "scanned", "points"]
