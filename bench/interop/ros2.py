@@ -42,11 +42,10 @@ from skyscan.frame import Frame
 from skyscan.rotations import matrix_from_quat, quat_from_matrix
 from skyscan.taxonomy import class_by_id
 
-from .recording import sequence_id, unlabelled_points, write_recording
+from .pointcloud2 import DTYPE_CODE, frame_from_cloud, pack_points
+from .recording import sequence_id, write_recording
 
 POINTS, TF, BOXES, OBJECTS = "/lidar/points", "/tf", "/labels/boxes", "/labels/objects"
-_DTYPE_CODE = {"<f4": 7, "<f8": 8, "<u4": 6, "<i4": 5, "<u2": 4, "<i2": 3, "u1": 2, "i1": 1}
-_CODE_DTYPE = {7: "f4", 8: "f8", 6: "u4", 5: "i4", 4: "u2", 3: "i2", 2: "u1", 1: "i1"}
 
 
 def _typestore():
@@ -64,22 +63,18 @@ class _Messages:
         self.ts, self.t = ts, ts.types
         self.lifetime_ns = box_lifetime_ns
         pf = self.t["sensor_msgs/msg/PointField"]
-        self.fields = [pf(name=n, offset=o, datatype=_DTYPE_CODE[d], count=1)
+        self.fields = [pf(name=n, offset=o, datatype=DTYPE_CODE[d], count=1)
                        for n, d, o, _ in POINT_LAYOUT]
 
     def _header(self, ns: int, frame_id: str):
         return self.t["std_msgs/msg/Header"](stamp=_stamp(self.ts, ns), frame_id=frame_id)
 
     def points(self, f: Frame) -> bytes:
-        packed = np.zeros(len(f.points), dtype=POINT_DTYPE)
-        for name in POINT_DTYPE.names:
-            packed[name] = getattr(f.points, name)
-        n = len(packed)
+        n = len(f.points)
         msg = self.t["sensor_msgs/msg/PointCloud2"](
             header=self._header(f.timestamp_ns, SENSOR_FRAME), height=1, width=n,
             fields=self.fields, is_bigendian=False, point_step=POINT_DTYPE.itemsize,
-            row_step=POINT_DTYPE.itemsize * n, data=np.frombuffer(packed.tobytes(), np.uint8),
-            is_dense=True)
+            row_step=POINT_DTYPE.itemsize * n, data=pack_points(f.points), is_dense=True)
         return self.ts.serialize_cdr(msg, "sensor_msgs/msg/PointCloud2")
 
     def tf(self, f: Frame) -> bytes:
@@ -184,73 +179,6 @@ def export_dataset(dataset: Path, out: Path, on_sequence: Callable[[str], None] 
             if on_sequence:
                 on_sequence(seq.id)
     return bags
-
-
-# ---- import -------------------------------------------------------------------------------------
-
-def cloud_fields(msg) -> dict[str, np.ndarray]:
-    """Every field of a ``sensor_msgs/PointCloud2`` as a flat array, in point order."""
-    if msg.point_step <= 0:
-        raise ValueError(f"point_step is {msg.point_step}")
-    order = ">" if msg.is_bigendian else "<"
-    names, formats, offsets = [], [], []
-    for f in msg.fields:
-        if f.datatype not in _CODE_DTYPE:
-            raise ValueError(f"field {f.name!r} has unknown datatype {f.datatype}")
-        names.append(f.name)
-        base = order + _CODE_DTYPE[f.datatype]
-        formats.append((base, (f.count,)) if f.count > 1 else base)
-        offsets.append(f.offset)
-    dtype = np.dtype({"names": names, "formats": formats, "offsets": offsets,
-                      "itemsize": msg.point_step})
-    data = np.asarray(msg.data, dtype=np.uint8)
-    rows = data[: msg.height * msg.row_step].reshape(msg.height, msg.row_step)
-    packed = np.ascontiguousarray(rows[:, : msg.width * msg.point_step]).reshape(-1).view(dtype)
-    return {n: packed[n] for n in names}
-
-
-def _intensity(fields: dict[str, np.ndarray], n: int) -> np.ndarray:
-    """Intensity as float32; integer fields are scaled to [0, 1] by their type's maximum."""
-    v = fields.get("intensity")
-    if v is None:
-        return np.zeros(n, np.float32)
-    if np.issubdtype(v.dtype, np.integer):
-        return v.astype(np.float32) / np.float32(np.iinfo(v.dtype).max)
-    return v.astype(np.float32)
-
-
-def _t_offset_ns(fields: dict[str, np.ndarray], stamp_ns: int, n: int) -> np.ndarray:
-    """Firing time after the sweep start, from the field names drivers use.
-
-    ``t_offset_ns`` (skyscan), ``t`` (Ouster, uint32 ns), ``time`` (velodyne_pointcloud, float32 s
-    after the first firing) or ``timestamp`` (float64 s, absolute): whichever comes first.
-    """
-    if "t_offset_ns" in fields:
-        return fields["t_offset_ns"].astype(np.int64)
-    if "t" in fields:
-        return fields["t"].astype(np.int64)
-    if "time" in fields:
-        return np.round(fields["time"].astype(np.float64) * 1e9).astype(np.int64)
-    if "timestamp" in fields:
-        return np.round(fields["timestamp"].astype(np.float64) * 1e9).astype(np.int64) - stamp_ns
-    return np.zeros(n, np.int64)
-
-
-def frame_from_cloud(msg, pose: np.ndarray) -> Frame:
-    """A :class:`Frame` from one ``sensor_msgs/PointCloud2``; points with a non-finite x, y or z
-    (an organized cloud's missing returns) are dropped."""
-    stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-    fields = cloud_fields(msg)
-    missing = [c for c in "xyz" if c not in fields]
-    if missing:
-        raise ValueError(f"cloud has no field {missing[0]!r} (fields: {', '.join(fields)})")
-    xyz = np.stack([fields[c].astype(np.float64) for c in "xyz"], axis=1)
-    n = len(xyz)
-    keep = np.isfinite(xyz).all(axis=1)
-    t = np.clip(_t_offset_ns(fields, stamp, n), 0, np.iinfo(np.uint32).max)
-    ring = fields["ring"] if "ring" in fields else np.zeros(n, np.uint16)
-    pts = unlabelled_points(xyz[keep], _intensity(fields, n)[keep], ring[keep], t[keep])
-    return Frame(timestamp_ns=stamp, sensor_pose=pose, points=pts)
 
 
 class _Poses:
