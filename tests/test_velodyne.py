@@ -10,10 +10,12 @@ distances come in 2 mm steps, azimuths in 0.01 degree steps.
 from __future__ import annotations
 
 import dataclasses
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 import skyscan
 from skyscan.bench.interop import velodyne
@@ -81,6 +83,50 @@ def test_decoded_capture_matches_our_geometry_and_the_manual(capture, tmp_path: 
     dt = t_b - t_a - ch * 2304
     assert np.abs(dt).max() <= 24 * 260 + 1000
     np.testing.assert_allclose(inten_b, np.rint(inten_a * 255) / 255, atol=1e-6)
+
+
+def test_hdl64e_capture_decodes_with_the_calibration_of_our_unit(tmp_path: Path):
+    """skyscan's hdl64e is the UT-Austin unit velodyne-decoder ships: the decoder's handling of its
+    calibration (per-laser elevation, azimuth offset up to 4 degrees, distance correction up to
+    1.4 m) must put our points back where we cast them, up to the format's steps and the firing
+    order within a block, which skyscan does not model: the 32 lasers of a block fire in turn
+    across the 48 us firing cycle, so laser ``l`` comes ``(l % 32) * 1.5`` us later, further round."""
+    cal = yaml.safe_load((resources.files("velodyne_decoder.calibrations")
+                          / "HDL-64E_S1-utexas.yml").read_text())
+    lasers = sorted(cal["lasers"], key=lambda laser: laser["laser_id"])
+    model = sensor_model("hdl64e")
+    np.testing.assert_allclose(np.rad2deg([x["vert_correction"] for x in lasers]),
+                               model.elevations_deg, atol=1e-4)
+    cfg, _ = resolve("tiny")
+    g = dataclasses.replace(cfg.groups[0], frames=2, scene=dataclasses.replace(cfg.groups[0].scene,
+                                                                              ground=True))
+    frames = list(generate_frames(g, np.random.SeedSequence(5)))
+    path = tmp_path / "hdl64e.pcap"
+    velodyne.write_pcap(path, velodyne.hdl64e_packets(
+        frames, model.firing_rate_hz, g.sensor.rotation_hz,
+        np.array([x["dist_correction"] for x in lasers])))
+    velodyne.import_pcap(path, "hdl64e", tmp_path / "ds")
+    decoded = list(skyscan.open(tmp_path / "ds")[0])
+    assert len(decoded) == 2
+    # the decoder numbers rings by elevation, skyscan by the calibration's laser id
+    rank = np.argsort(np.argsort(model.elevations_deg))
+    by_rank = [dataclasses.replace(f, points=dataclasses.replace(
+        f.points, ring=rank[f.points.ring].astype(np.uint16))) for f in frames]
+    ring_a, t_a, xyz, _ = _capture_points(by_rank)
+    ring_b, t_b, xyz_b, _ = _capture_points(decoded)
+    assert len(ring_b) == len(ring_a) > 50_000
+    np.testing.assert_array_equal(ring_b, ring_a)
+    r_a, r_b = np.linalg.norm(xyz, axis=1), np.linalg.norm(xyz_b, axis=1)
+    assert np.abs(r_b - r_a).max() <= 1e-3 + 1e-5  # 2 mm steps, the distance correction undone
+    el_a, el_b = np.arcsin(xyz[:, 2] / r_a), np.arcsin(xyz_b[:, 2] / r_b)
+    assert np.abs(el_b - el_a).max() < np.deg2rad(1e-4)
+    laser = np.argsort(rank)[ring_a]
+    lag_deg = (laser % 32) * 1.5 * 360 * 10 / 1e6
+    az_a, az_b = np.arctan2(xyz[:, 1], xyz[:, 0]), np.arctan2(xyz_b[:, 1], xyz_b[:, 0])
+    daz = np.rad2deg((az_b - az_a + np.pi) % (2 * np.pi) - np.pi)
+    # 0.01 degree steps twice (the packet's azimuth, the decoder's own), and 1.5 us is a round figure
+    assert np.abs(daz + lag_deg).max() <= 0.015
+    assert np.abs(lag_deg).max() > 0.16  # what skyscan leaves out is 10 times the tolerance
 
 
 def test_velodyne_errors_are_clear(tmp_path: Path, capture):

@@ -2,8 +2,8 @@
 
 Import decodes every sweep of a capture into one unlabelled sequence (:mod:`.recording`).
 
-Export (:func:`vlp16_packets`, :func:`write_pcap`) writes a generated ``vlp16`` sequence as the
-sensor's UDP data packets, in the format of the VLP-16 User Manual (section 9, "Data Packet
+Export (:func:`vlp16_packets`, :func:`hdl64e_packets`, :func:`write_pcap`) writes a generated
+``vlp16`` (or ``hdl64e``) sequence as the sensor's UDP data packets, in the format of the VLP-16 User Manual (section 9, "Data Packet
 Format"): 1206 bytes = 12 data blocks of 100 bytes (flag ``0xFFEE``, azimuth in 0.01 degree,
 2 firing sequences x 16 channels of distance (uint16, 2 mm) and reflectivity (uint8)), a uint32
 timestamp in microseconds past the hour, return mode ``0x37`` (strongest) and product id ``0x22``
@@ -35,7 +35,7 @@ MODELS: dict[str, tuple[str, str | None]] = {
 }
 
 PACKET_BYTES = 1206
-VLP16_DISTANCE_M = 0.002
+DISTANCE_UNIT_M = 0.002  # of the VLP-16 and the HDL-64E
 VLP16_FIRING_US = 2.304  # between two channels of a firing sequence
 VLP16_SEQUENCE_US = 55.296  # one firing sequence (16 firings and a recharge)
 #: packet channel of each skyscan ``vlp16`` ring (rings are numbered from the lowest elevation)
@@ -65,7 +65,7 @@ def vlp16_packets(frames: list[Frame], firing_rate_hz: float,
         dist = np.zeros((steps, 16), np.uint16)
         refl = np.zeros((steps, 16), np.uint8)
         ch = VLP16_CHANNEL_OF_RING[frame.points.ring]
-        dist[step, ch] = np.rint(rng / VLP16_DISTANCE_M).astype(np.uint16)
+        dist[step, ch] = np.rint(rng / DISTANCE_UNIT_M).astype(np.uint16)
         refl[step, ch] = np.rint(np.clip(frame.points.intensity, 0, 1) * 255).astype(np.uint8)
         blocks = np.zeros(steps // 2, _BLOCK)
         blocks["flag"] = 0xEEFF
@@ -75,6 +75,39 @@ def vlp16_packets(frames: list[Frame], firing_rate_hz: float,
         for p in range(len(blocks) // 12):
             t_ns = frame.timestamp_ns + int(round(p * 24 * period_ns))
             tail = _TAIL.pack((t_ns // 1000) % 3_600_000_000, 0x37, 0x22)
+            yield t_ns, blocks[12 * p:12 * p + 12].tobytes() + tail
+
+
+def hdl64e_packets(frames: list[Frame], firing_rate_hz: float, rotation_hz: float,
+                   distance_correction_m: np.ndarray) -> Iterator[tuple[int, bytes]]:
+    """(time ns, payload) of the data packets of a generated ``hdl64e`` sequence.
+
+    The HDL-64E S2 format: each firing step is an upper block (flag ``0xEEFF``, lasers 0-31) and
+    a lower block (``0xDDFF``, lasers 32-63) at the same azimuth, 6 steps a packet; the distance
+    sent is the range less the calibration's per-laser ``dist_correction``, which the decoder
+    adds back. ``skyscan.generators``' ring is the calibration's laser id.
+    """
+    period_ns = 1e9 / firing_rate_hz
+    step_deg = 360.0 * rotation_hz / firing_rate_hz
+    for frame in frames:
+        step = np.rint(frame.points.t_offset_ns / period_ns).astype(np.int64)
+        steps = int(np.floor(firing_rate_hz / rotation_hz + 1e-9))
+        steps += (-steps) % 6
+        laser = frame.points.ring
+        rng = np.linalg.norm(frame.points.xyz.astype(np.float64), axis=1)
+        dist = np.zeros((steps, 64), np.uint16)
+        refl = np.zeros((steps, 64), np.uint8)
+        dist[step, laser] = np.rint((rng - distance_correction_m[laser]) / DISTANCE_UNIT_M)
+        refl[step, laser] = np.rint(np.clip(frame.points.intensity, 0, 1) * 255).astype(np.uint8)
+        blocks = np.zeros((steps, 2), _BLOCK)
+        blocks["flag"] = (0xEEFF, 0xDDFF)
+        blocks["azimuth"] = (np.rint(np.arange(steps) * step_deg * 100).astype(np.int64) % 36000)[:, None]
+        blocks["returns"]["distance"] = dist.reshape(steps, 2, 32)
+        blocks["returns"]["reflectivity"] = refl.reshape(steps, 2, 32)
+        blocks = blocks.reshape(-1)
+        for p in range(len(blocks) // 12):
+            t_ns = frame.timestamp_ns + int(round(p * 6 * period_ns))
+            tail = _TAIL.pack((t_ns // 1000) % 3_600_000_000, ord("H"), 0)  # status: hour 0
             yield t_ns, blocks[12 * p:12 * p + 12].tobytes() + tail
 
 
