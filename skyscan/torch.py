@@ -56,6 +56,18 @@ class _Lazy(torch.utils.data.Dataset):
                 raise SkyscanError(f"{self.root}: give a dataset folder, not a sequence file")
         return self._ds
 
+    def close(self) -> None:
+        """Close this process's files (they reopen on the next item)."""
+        if self._ds is not None:
+            self._ds.close()
+        self._last = None
+
+    def __enter__(self) -> "_Lazy":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
     def __getstate__(self) -> dict:
         return {**self.__dict__, "_ds": None, "_pid": -1, "_last": None}
 

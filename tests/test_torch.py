@@ -38,6 +38,9 @@ def test_frame_items_carry_the_source_frame(dataset: Path):
     drone = item["boxes"][0].numpy()
     np.testing.assert_allclose(drone, [11.0, 2.0, 3.5, 0.6, 0.6, 0.2, np.pi / 4], rtol=1e-6)
     assert item["box_class"].tolist() == [1, 2] and item["box_points"].tolist() == [42, 0]
+    with ds:
+        files = [s.reader._file for s in ds.dataset.sequences if s.is_open]
+    assert files and all(f.closed for f in files)
 
 
 def test_dataloader_with_two_workers_reads_every_frame(dataset: Path):
