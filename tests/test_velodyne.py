@@ -108,20 +108,16 @@ def test_hdl64e_capture_decodes_with_the_calibration_of_our_unit(tmp_path: Path)
     velodyne.import_pcap(path, "hdl64e", tmp_path / "ds")
     decoded = list(skyscan.open(tmp_path / "ds")[0])
     assert len(decoded) == 2
-    # the decoder numbers rings by elevation, skyscan by the calibration's laser id
-    rank = np.argsort(np.argsort(model.elevations_deg))
-    by_rank = [dataclasses.replace(f, points=dataclasses.replace(
-        f.points, ring=rank[f.points.ring].astype(np.uint16))) for f in frames]
-    ring_a, t_a, xyz, _ = _capture_points(by_rank)
+    ring_a, t_a, xyz, _ = _capture_points(frames)
     ring_b, t_b, xyz_b, _ = _capture_points(decoded)
     assert len(ring_b) == len(ring_a) > 50_000
+    # the decoder numbers rings by elevation; the import maps them back to the laser ids
     np.testing.assert_array_equal(ring_b, ring_a)
     r_a, r_b = np.linalg.norm(xyz, axis=1), np.linalg.norm(xyz_b, axis=1)
     assert np.abs(r_b - r_a).max() <= 1e-3 + 1e-5  # 2 mm steps, the distance correction undone
     el_a, el_b = np.arcsin(xyz[:, 2] / r_a), np.arcsin(xyz_b[:, 2] / r_b)
     assert np.abs(el_b - el_a).max() < np.deg2rad(1e-4)
-    laser = np.argsort(rank)[ring_a]
-    lag_deg = (laser % 32) * 1.5 * 360 * 10 / 1e6
+    lag_deg = (ring_a % 32) * 1.5 * 360 * 10 / 1e6
     az_a, az_b = np.arctan2(xyz[:, 1], xyz[:, 0]), np.arctan2(xyz_b[:, 1], xyz_b[:, 0])
     daz = np.rad2deg((az_b - az_a + np.pi) % (2 * np.pi) - np.pi)
     # 0.01 degree steps twice (the packet's azimuth, the decoder's own), and 1.5 us is a round figure

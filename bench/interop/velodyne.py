@@ -20,6 +20,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from skyscan.errors import ConfigError, FormatError
 from skyscan.frame import Frame
@@ -147,23 +148,43 @@ def _config(model: str, calibration: Path | None):
     return cfg
 
 
+def _laser_of_ring(model: str, cfg) -> np.ndarray | None:
+    """For the HDL-64E: the calibration's laser id of each of the decoder's rings.
+
+    The decoder numbers rings from the lowest beam up; skyscan's ``hdl64e`` (and
+    :data:`skyscan.frame.POINT_FIELDS`) number them by the calibration's laser id. None where the
+    two agree (skyscan's ``vlp16`` numbers from the lowest beam too) or no calibration file is
+    known (``hdl64e-s3`` reading its calibration from the capture).
+    """
+    if not model.startswith("hdl64e") or cfg.calibration is None:
+        return None
+    lasers = yaml.safe_load(cfg.calibration.to_string())["lasers"]
+    elevation = {int(x["laser_id"]): float(x["vert_correction"]) for x in lasers}
+    return np.array(sorted(elevation, key=lambda laser: (elevation[laser], laser)), np.uint16)
+
+
 def iter_pcap_frames(pcap: Path, model: str, calibration: Path | None = None) -> Iterator[Frame]:
     """The sweeps of a Velodyne capture as frames (sensor frame, identity pose).
 
     A frame's timestamp is the capture time of its first packet, to the microsecond; each point's
     ``t_offset_ns`` is the decoder's firing time after it, which includes the per-firing timing of
-    the model (the decoder also applies the calibration's per-laser corrections).
+    the model (the decoder also applies the calibration's per-laser corrections); ``ring`` follows
+    skyscan's numbering for the model (:func:`_laser_of_ring`).
     """
     import velodyne_decoder as vd
 
     cfg = _config(model, calibration)
     cfg.timestamp_first_packet = True
+    laser_of_ring = _laser_of_ring(model, cfg)
     try:
         for stamp, pts in vd.read_pcap(str(pcap), cfg):
             t = np.rint(pts[:, vd.PointField.time].astype(np.float64) * 1e9)
+            ring = pts[:, vd.PointField.ring].astype(np.int64)
+            if laser_of_ring is not None:
+                ring = laser_of_ring[ring]
             yield Frame(timestamp_ns=int(round(stamp.host * 1e6)) * 1000, sensor_pose=np.eye(4),
                         points=unlabelled_points(pts[:, :3], pts[:, vd.PointField.intensity] / 255.0,
-                                                 pts[:, vd.PointField.ring], np.clip(t, 0, None)))
+                                                 ring, np.clip(t, 0, None)))
     except (ValueError, RuntimeError, OSError) as e:
         raise FormatError(f"{pcap}: not a readable Velodyne capture for model {model} ({e})") from None
 
