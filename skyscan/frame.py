@@ -76,6 +76,9 @@ class Points:
     def __len__(self) -> int:
         return int(self.xyz.shape[0])
 
+    def __repr__(self) -> str:
+        return f"Points({len(self)} points)"
+
     @classmethod
     def empty(cls) -> "Points":
         """A sweep with no returns."""
@@ -183,6 +186,10 @@ class Frame:
             raise ValueError(f"Frame.sensor_pose must be (4, 4), got {pose.shape}")
         if self.timestamp_ns < 0:
             raise ValueError(f"Frame.timestamp_ns must be >= 0, got {self.timestamp_ns}")
+
+    def __repr__(self) -> str:
+        return (f"Frame(timestamp_ns={self.timestamp_ns}, {len(self.points)} points, "
+                f"{len(self.objects)} objects)")
 
     def points_world(self) -> np.ndarray:
         """The points' positions in the world frame: float64 (N, 3), m (``sensor_pose`` applied)."""

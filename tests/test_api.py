@@ -94,6 +94,7 @@ def test_points_world_applies_the_sensor_pose():
     f = skyscan.Frame(f.timestamp_ns, pose, f.points, f.objects)
     x, y, z = f.points.xyz.astype(np.float64).T
     np.testing.assert_allclose(f.points_world(), np.stack([1 - y, 2 + x, 3 + z], axis=1))
+    assert repr(f) == "Frame(timestamp_ns=1000000000, 4 points, 2 objects)"  # not every array
 
 
 def test_dataset_is_a_list_of_sequences(dataset: Path):
