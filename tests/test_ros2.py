@@ -152,3 +152,37 @@ def test_import_errors_are_one_clear_line(tmp_path: Path, exported):
     (tmp_path / "empty").mkdir()
     with pytest.raises(FormatError, match="not a rosbag2 folder"):
         ros2.import_bags(tmp_path / "empty", "/points", tmp_path / "c")
+
+
+def test_cloud_layouts_drivers_use():
+    """Big-endian float64 coordinates, uint16 intensity, absolute float64 ``timestamp``, padded rows."""
+    from rosbags.typesys import Stores, get_typestore
+
+    from skyscan.bench.interop.pointcloud2 import frame_from_cloud
+
+    T = get_typestore(Stores.ROS2_HUMBLE).types
+    dtype = np.dtype({"names": ["x", "y", "z", "intensity", "timestamp"],
+                      "formats": [">f8", ">f8", ">f8", ">u2", ">f8"],
+                      "offsets": [0, 8, 16, 24, 26], "itemsize": 34})
+    stamp = 1_700_000_000_500_000_000
+    pts = np.zeros((2, 2), dtype)
+    pts["x"] = [[1.5, 2.5], [3.5, 4.5]]
+    pts["intensity"] = [[0, 65535], [13107, 32768]]
+    pts["timestamp"] = stamp / 1e9 + np.array([[0.0, 0.025], [0.05, 0.075]])
+    rows = np.zeros((2, 2 * 34 + 4), np.uint8)  # 4 bytes of padding after each row
+    rows[:, :68] = np.frombuffer(pts.tobytes(), np.uint8).reshape(2, 68)
+    pf = T["sensor_msgs/msg/PointField"]
+    msg = T["sensor_msgs/msg/PointCloud2"](
+        header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+            sec=stamp // 10**9, nanosec=stamp % 10**9), frame_id="os_sensor"),
+        height=2, width=2, is_bigendian=True, point_step=34, row_step=72, is_dense=True,
+        fields=[pf(name=n, offset=o, datatype=d, count=1) for n, o, d in
+                [("x", 0, 8), ("y", 8, 8), ("z", 16, 8), ("intensity", 24, 4), ("timestamp", 26, 8)]],
+        data=rows.reshape(-1))
+    f = frame_from_cloud(msg, np.eye(4))
+    assert f.timestamp_ns == stamp
+    np.testing.assert_array_equal(f.points.xyz[:, 0], [1.5, 2.5, 3.5, 4.5])
+    np.testing.assert_allclose(f.points.intensity, [0, 1, 0.2, 32768 / 65535], rtol=1e-6)
+    # float64 seconds since 1970 resolve about 0.24 us
+    np.testing.assert_allclose(f.points.t_offset_ns, [0, 25e6, 50e6, 75e6], atol=500)
+    assert not f.points.ring.any() and f.points.xyz.dtype == np.float32
