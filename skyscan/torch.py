@@ -25,6 +25,7 @@ from .api import Dataset, open as open_dataset
 from .errors import SkyscanError
 from .frame import Frame, Points
 from .labels import yaw_from_quat
+from .taxonomy import is_drone
 
 #: Per-point keys of an item (concatenated by :func:`collate_ragged`): name -> torch dtype.
 POINT_KEYS = {"xyz": torch.float32, "intensity": torch.float32, "ring": torch.int32,
@@ -155,8 +156,6 @@ class ObjectDataset(_Lazy):
         return len(self.items)
 
     def __getitem__(self, k: int) -> dict:
-        from .taxonomy import is_drone
-
         sequence, i, track, cls = self.items[k]
         pts = self._frame(sequence, i).points
         obj = pts.select(pts.instance == track)
