@@ -25,6 +25,7 @@ from .api import Dataset, open as open_dataset
 from .errors import SkyscanError
 from .frame import Frame, Points
 from .labels import yaw_from_quat
+from .taxonomy import is_drone
 
 #: Per-point keys of an item (concatenated by :func:`collate_ragged`): name -> torch dtype.
 POINT_KEYS = {"xyz": torch.float32, "intensity": torch.float32, "ring": torch.int32,
@@ -55,6 +56,18 @@ class _Lazy(torch.utils.data.Dataset):
             if not isinstance(self._ds, Dataset):
                 raise SkyscanError(f"{self.root}: give a dataset folder, not a sequence file")
         return self._ds
+
+    def close(self) -> None:
+        """Close this process's files (they reopen on the next item)."""
+        if self._ds is not None:
+            self._ds.close()
+        self._last = None
+
+    def __enter__(self) -> "_Lazy":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def __getstate__(self) -> dict:
         return {**self.__dict__, "_ds": None, "_pid": -1, "_last": None}
@@ -143,8 +156,6 @@ class ObjectDataset(_Lazy):
         return len(self.items)
 
     def __getitem__(self, k: int) -> dict:
-        from .taxonomy import is_drone
-
         sequence, i, track, cls = self.items[k]
         pts = self._frame(sequence, i).points
         obj = pts.select(pts.instance == track)
