@@ -6,7 +6,7 @@ from collections import Counter
 from pathlib import Path
 
 from skyscan.format import Dataset, validate_dataset
-from skyscan.taxonomy import class_by_id
+from skyscan.taxonomy import CONFUSER_NAMES, DRONE_ID, class_by_id
 
 
 def dataset_summary(root: Path, min_points: int = 5) -> dict:
@@ -18,7 +18,8 @@ def dataset_summary(root: Path, min_points: int = 5) -> dict:
         ``sequences``, ``frames``, ``points``, ``splits`` (name -> count), and ``classes``:
         class name -> {``labels`` (object-frames), ``tracks`` (distinct objects), ``visible``
         (object-frames with points), ``scanned`` (object-frames with at least ``min_points``
-        points: enough to form a cluster), ``points`` (returns on those objects)}.
+        points: enough to form a cluster), ``points`` (returns on those objects)}; ``confusers``:
+        the names of the confuser classes (drone-sized not-drones, ``skyscan.taxonomy``) present.
     """
     ds = Dataset(root)
     m = ds.manifest
@@ -45,8 +46,14 @@ def dataset_summary(root: Path, min_points: int = 5) -> dict:
         "sequences": len(m.sequences), "frames": sum(s.frames for s in m.sequences),
         "points": sum(s.points for s in m.sequences),
         "splits": {k: len(v) for k, v in m.splits.items()}, "min_points": min_points,
-        "classes": classes,
+        "classes": classes, "confusers": [n for n in classes if n in CONFUSER_NAMES],
     }
+
+
+def _role(name: str) -> str:
+    if name == class_by_id(DRONE_ID).name:
+        return "target"
+    return "confuser" if name in CONFUSER_NAMES else "other"
 
 
 def format_summary(s: dict) -> str:
@@ -58,18 +65,21 @@ def format_summary(s: dict) -> str:
         f"frames    {s['frames']}",
         f"points    {s['points']}",
         "",
-        f"{'class':<10} {'tracks':>8} {'labels':>8} {'visible':>8} {'scanned':>8} {'points':>10}",
+        f"{'class':<10} {'role':<8} {'tracks':>8} {'labels':>8} {'visible':>8} {'scanned':>8} {'points':>10}",
     ]
     total = {k: 0 for k in ("tracks", "labels", "visible", "scanned", "points")}
     for name, c in s["classes"].items():
-        lines.append(f"{name:<10} {c['tracks']:>8} {c['labels']:>8} {c['visible']:>8} "
+        lines.append(f"{name:<10} {_role(name):<8} {c['tracks']:>8} {c['labels']:>8} {c['visible']:>8} "
                      f"{c['scanned']:>8} {c['points']:>10}")
         for k in total:
             total[k] += c[k]
-    lines.append(f"{'all':<10} {total['tracks']:>8} {total['labels']:>8} {total['visible']:>8} "
+    lines.append(f"{'all':<10} {'':<8} {total['tracks']:>8} {total['labels']:>8} {total['visible']:>8} "
                  f"{total['scanned']:>8} {total['points']:>10}")
     lines.append(f"(labels: object-frames; visible: with >= 1 point; scanned: with >= "
                  f"{s['min_points']} points)")
+    if s.get("confusers"):
+        lines.append(f"(confusers: drone-sized not-drones: {', '.join(s['confusers'])}; the binary task "
+                     "is drone vs everything else)")
     return "\n".join(lines)
 
 

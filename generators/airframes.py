@@ -10,6 +10,7 @@ to tip of opposite propellers for a multirotor, wingtip to wingtip otherwise.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from . import meshes
 from .meshes import ObjectMesh, _Builder, _rot_x, _rot_z, _template
@@ -120,3 +121,11 @@ def airframe(rng: np.random.Generator, kind: str, payload: bool = False, gear: b
     if kind in ("fixed_wing", "vtol"):
         return fixed_wing(rng, payload, gear, vtol=kind == "vtol")
     raise ValueError(f"unknown airframe {kind!r}; known: {', '.join(AIRFRAME_KINDS)}")
+
+
+def tilted(mesh: ObjectMesh, angle_rad: float, axis_azimuth_rad: float) -> ObjectMesh:
+    """``mesh`` tilted by ``angle_rad`` about the horizontal axis at ``axis_azimuth_rad``."""
+    if angle_rad == 0.0:
+        return mesh
+    R = Rotation.from_rotvec(angle_rad * np.array([np.cos(axis_azimuth_rad), np.sin(axis_azimuth_rad), 0.0]))
+    return ObjectMesh(mesh.vertices @ R.as_matrix().T, mesh.faces, mesh.reflectivity, mesh.class_id, mesh.kind)

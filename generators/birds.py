@@ -48,7 +48,8 @@ class WingBeat:
     ``dihedral`` while gliding. With ``flaps`` > 0 the bird flap-glides: each cycle is ``flaps``
     beats then ``glide_s`` seconds of gliding (``tau`` is the time within the cycle, so the
     elevation is continuous); ``flaps`` = 0 with ``glide_s`` = 0 flaps forever; ``amplitude`` 0
-    glides forever.
+    glides forever. ``bank_rad`` (> 0: to the right) raises the left wing and lowers the right one,
+    as a bird banking in a turn.
 
     Attributes
     ----------
@@ -68,6 +69,7 @@ class WingBeat:
     dihedral_rad: float
     flaps: int = 0
     glide_s: float = 0.0
+    bank_rad: float = 0.0
 
     def elevation(self, t: np.ndarray) -> np.ndarray:
         """(N,) wing elevation (rad, up positive) at times t (s)."""
@@ -78,7 +80,7 @@ class WingBeat:
             stroke = np.where(tau < beat_s, np.sin(2 * np.pi * self.frequency_hz * tau), 0.0)
         else:
             stroke = np.sin(2 * np.pi * self.frequency_hz * t + self.phase_rad)
-        return self.dihedral_rad + self.amplitude_rad * stroke
+        return self.dihedral_rad + self.amplitude_rad * stroke + self.side * self.bank_rad
 
     def local_pose(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         a = self.side * self.elevation(t)
@@ -138,11 +140,12 @@ def bird_parts(seed: int, k: int) -> tuple[ObjectMesh, ObjectMesh, ObjectMesh]:
 
 
 def bird(track_id: int, trajectory: Trajectory, span_m: float, rng: np.random.Generator,
-         gliding: bool = False, pool_seed: int = 0, pool_size: int = 64) -> list[SceneObject]:
+         gliding: bool = False, pool_seed: int = 0, pool_size: int = 64,
+         bank_rad: float = 0.0) -> list[SceneObject]:
     """The three scene objects of one bird of wingspan ``span_m`` (m) flying ``trajectory``.
 
     A flapping bird (``gliding`` False) beats its wings continuously or, one in two, flap-glides;
-    a gliding one holds them at its dihedral.
+    a gliding one holds them at its dihedral, banked by ``bank_rad``.
     """
     body, left, right = bird_parts(pool_seed, int(rng.integers(pool_size)))
     f = wingbeat_hz(span_m) * float(rng.uniform(0.85, 1.15))
@@ -154,7 +157,7 @@ def bird(track_id: int, trajectory: Trajectory, span_m: float, rng: np.random.Ge
     wings = tuple(
         SceneObject(track_id, mesh, trajectory, span_m, labelled=False,
                     joint=WingBeat(side, (0.0, side * _SHOULDER_Y, _shoulder_z(body)), f, amp, phase,
-                                   dihedral, flaps, glide_s))
+                                   dihedral, flaps, glide_s, bank_rad if gliding else 0.0))
         for side, mesh in ((1, left), (-1, right)))
     return [SceneObject(track_id, body, trajectory, span_m, parts=wings), *wings]
 

@@ -76,7 +76,8 @@ class ConfuserConfig:
 
     ``birds`` fly at ``bird_altitude_m`` and ``bird_speed_mps``, a ``gliding_fraction`` of them
     circling on still wings, the rest flapping; wingspans from ``bird_span_m``, airframes of the
-    body and wings from a pool of ``pool_size`` (seeded by ``pool_seed``). ``balloons`` drift at
+    body and wings from a pool of ``pool_size`` (seeded by ``pool_seed``); a gliding bird banks by
+    an angle from ``bank_deg`` (the wings rolled about the body's axis). ``balloons`` drift at
     ``balloon_drift_mps``. ``mounted``: pole tops, signs and lamp heads (``mounted_kinds``) of
     ``mounted_size_m`` on poles whose top is at ``mounted_height_m``; the pole is an object of its
     own (class ``pole``). ``branches``: loose branches hanging at the edge of a tree's canopy (or in
@@ -89,6 +90,7 @@ class ConfuserConfig:
     bird_altitude_m: tuple[float, float] = (1.0, 12.5)
     bird_speed_mps: tuple[float, float] = (5.0, 15.0)
     gliding_fraction: float = 0.3
+    bank_deg: tuple[float, float] = (0.0, 25.0)
     balloons: tuple[int, int] = (0, 0)
     balloon_diameter_m: tuple[float, float] = (0.3, 1.0)
     balloon_altitude_m: tuple[float, float] = (1.0, 12.5)
@@ -135,7 +137,9 @@ class SceneConfig:
     scaled to a span drawn from ``drone_span_m``; with ``airframes`` given, the pool draws from
     those kinds instead (``airframes.py``: quadcopter, hexacopter, octocopter, fixed_wing, vtol;
     repeat a kind to weight it), a ``payload_fraction`` of them with a payload and a
-    ``landing_gear_fraction`` with landing gear. ``confusers``: birds, balloons and clutter.
+    ``landing_gear_fraction`` with landing gear, each held at a flight attitude: tilted by an angle
+    from ``drone_tilt_deg`` about a random horizontal axis (a drone holding station in wind, or
+    banking). ``confusers``: birds, balloons and clutter.
     """
 
     field_size_m: float = 50.0
@@ -159,6 +163,7 @@ class SceneConfig:
     airframes: tuple[Airframe, ...] = ()
     payload_fraction: float = 0.0
     landing_gear_fraction: float = 0.0
+    drone_tilt_deg: tuple[float, float] = (0.0, 0.0)
     confusers: ConfuserConfig = field(default_factory=ConfuserConfig)
     margin_m: float = 0.5
     ground: bool = False

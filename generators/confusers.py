@@ -85,12 +85,15 @@ def _bird(rng: np.random.Generator, c: ConfuserConfig, xy, track_id: int, durati
     heading = float(rng.uniform(0, 2 * np.pi))
     speed = float(rng.uniform(*c.bird_speed_mps))
     gliding = bool(rng.random() < c.gliding_fraction)
-    if gliding:  # soaring: a circle of 8-25 m radius
+    bank = 0.0
+    if gliding:  # soaring: a circle of 8-25 m radius, banked into the turn
         w = speed / float(rng.uniform(8.0, 25.0)) * rng.choice([-1.0, 1.0])
         traj = Trajectory(start, heading, speed, 0.0, (Segment(duration_s + 1.0, turn_rate_rps=float(w)),))
+        bank = -np.sign(w) * float(np.deg2rad(rng.uniform(*c.bank_deg)))  # a left turn (w > 0) banks left
     else:
         traj = _meander(rng, start, heading, speed, duration_s, c.keep_within_m)
-    return birds.bird(track_id, traj, span, rng, gliding=gliding, pool_seed=c.pool_seed, pool_size=c.pool_size)
+    return birds.bird(track_id, traj, span, rng, gliding=gliding, pool_seed=c.pool_seed, pool_size=c.pool_size,
+                      bank_rad=bank)
 
 
 def _balloon(rng: np.random.Generator, c: ConfuserConfig, xy, track_id: int, duration_s: float) -> list[SceneObject]:

@@ -43,17 +43,18 @@ def random_drone(rng: np.random.Generator, cfg: SceneConfig) -> Body:
     k = int(rng.integers(cfg.drone_pool_size))
     if cfg.airframes:
         return Body(_pool_airframe(cfg.airframes, cfg.payload_fraction, cfg.landing_gear_fraction,
-                                   cfg.drone_pool_seed, k), span)
+                                   cfg.drone_tilt_deg, cfg.drone_pool_seed, k), span)
     return Body(_pool_drone(cfg.hexacopter_fraction, cfg.drone_pool_seed, k), span)
 
 
 @lru_cache(maxsize=512)
-def _pool_airframe(kinds: tuple[str, ...], payload_fraction: float, gear_fraction: float, seed: int,
-                   k: int) -> ObjectMesh:
+def _pool_airframe(kinds: tuple[str, ...], payload_fraction: float, gear_fraction: float,
+                   tilt_deg: tuple[float, float], seed: int, k: int) -> ObjectMesh:
     rng = np.random.default_rng(np.random.SeedSequence([seed, 3, k]))
     kind = kinds[int(rng.integers(len(kinds)))]
-    return airframes.airframe(rng, kind, payload=bool(rng.random() < payload_fraction),
+    mesh = airframes.airframe(rng, kind, payload=bool(rng.random() < payload_fraction),
                               gear=bool(rng.random() < gear_fraction))
+    return airframes.tilted(mesh, float(np.deg2rad(rng.uniform(*tilt_deg))), float(rng.uniform(0, 2 * np.pi)))
 
 
 @lru_cache(maxsize=512)

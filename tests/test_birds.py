@@ -110,6 +110,12 @@ def test_wingbeat_by_hand():
     assert (R[0] @ [0, -1.0, 0])[2] == pytest.approx(np.sin(0.6))
 
 
+def test_a_banked_glider_raises_one_wing_and_lowers_the_other():
+    bank = WingBeat(1, (0, 0, 0), 2.0, 0.0, 0.0, 0.1, bank_rad=0.3)
+    assert bank.elevation(np.array([0.0, 0.7])) == pytest.approx([0.4, 0.4])
+    assert WingBeat(-1, (0, 0, 0), 2.0, 0.0, 0.0, 0.1, bank_rad=0.3).elevation(np.array([0.0])) == pytest.approx([-0.2])
+
+
 def test_wingbeat_slows_with_size():
     assert birds.wingbeat_hz(0.7) == pytest.approx(4.5)
     assert birds.wingbeat_hz(0.3) > 8 > birds.wingbeat_hz(1.6) * 3

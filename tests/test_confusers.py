@@ -11,6 +11,7 @@ from skyscan.generators import airframes, clutter
 from skyscan.generators.config import GroupConfig, SceneConfig
 from skyscan.generators.confusers import bounds_at
 from skyscan.generators.layout import object_meshes, place, random_drone
+from skyscan.generators.presets import resolve
 from skyscan.generators.scenarios import build_objects
 from skyscan.generators.scene import boxes_overlap
 from skyscan.taxonomy import CLASSES, CONFUSER_NAMES, class_by_name, is_confuser, is_drone
@@ -169,3 +170,15 @@ def test_airframe_pool_mixes_kinds_scaled_to_their_span():
     bodies = [random_drone(np.random.default_rng(k), cfg) for k in range(40)]
     assert {b.mesh.kind for b in bodies} == {"octocopter", "fixed_wing"}
     assert all(0.2 <= b.scale <= 2.0 for b in bodies)
+
+
+def test_hard_preset_has_the_paper_layout_with_confusers():
+    hard, name = resolve("hard")
+    paper, _ = resolve("paper")
+    assert name == "hard" and hard.seed != paper.seed
+    h, p = hard.groups[0], paper.groups[0]
+    assert h.scene.confusers.any and h.scene.airframes
+    # the same layout as paper: single-frame scenes, split 4:1, the same sensor and field
+    assert (h.scenario, h.count, h.frames, hard.train_fraction) == (p.scenario, p.count, p.frames,
+                                                                     paper.train_fraction)
+    assert h.sensor == p.sensor and h.scene.field_size_m == p.scene.field_size_m
