@@ -182,3 +182,18 @@ def test_hard_preset_has_the_paper_layout_with_confusers():
     assert (h.scenario, h.count, h.frames, hard.train_fraction) == (p.scenario, p.count, p.frames,
                                                                      paper.train_fraction)
     assert h.sensor == p.sensor and h.scene.field_size_m == p.scene.field_size_m
+
+
+def test_hard_tracking_puts_drones_and_flapping_birds_in_one_sky():
+    cfg, _ = resolve("hard-tracking")
+    g = cfg.groups[0]
+    assert g.frames > 1 and g.scenario != "static" and g.scene.confusers.birds[0] >= 1
+    objs = build_objects(np.random.default_rng(2), g, 5.0, np.linspace(0, 5.0, 51))
+    drones = [o for o in objs if o.class_id == class_by_name("drone").id]
+    flock = [o for o in objs if o.labelled and o.class_id == class_by_name("bird").id]
+    assert drones and len(flock) >= 3 and all(o.moving for o in drones + flock)
+    # across frames a rigid drone keeps its box, a flapping bird's box changes with its wings
+    t = np.arange(5) * 0.1
+    assert np.ptp([drones[0].box(k)[1] for k in t], axis=0).max() < 1e-9
+    flapping = [b for b in flock if b.parts[0].joint.amplitude_rad > 0 and b.parts[0].joint.flaps == 0]
+    assert flapping and all(np.ptp([b.box(k)[1][2] for k in t]) > 0.02 * b.scale for b in flapping)
