@@ -230,22 +230,48 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     L = sweep.rays.lasers
     R, pos = obj.pose(step_times_s)
     w = pos - sweep.origin  # (S, 3) sensor -> object centre at each step
-    d = sweep.directions.reshape(len(step_times_s), L, 3)
-    along = np.einsum("slj,sj->sl", d, w)
-    perp2 = np.einsum("sj,sj->s", w, w)[:, None] - along**2
     r = obj.radius
-    s_idx, l_idx = np.nonzero((along > -r) & (perp2 < r * r))
-    if not len(s_idx):
+    # a step's rays can meet the sphere only if its fan of lasers comes within the sphere's
+    # angular radius of the centre (angle to the fan's mean <= fan half-angle + asin(r / dist))
+    mean, fan = step_fans(sweep)
+    dist = np.sqrt(np.einsum("sj,sj->s", w, w))
+    reach = fan + np.arcsin(np.clip(r / np.maximum(dist, 1e-9), 0.0, 1.0))
+    steps = np.flatnonzero((dist <= r) | (np.einsum("sj,sj->s", mean, w) >= dist * np.cos(np.minimum(reach, np.pi))))
+    if not len(steps):
         return
+    d = sweep.directions.reshape(len(step_times_s), L, 3)[steps]
+    ws = w[steps]
+    along = np.einsum("slj,sj->sl", d, ws)
+    perp2 = np.einsum("sj,sj->s", ws, ws)[:, None] - along**2
+    c_idx, l_idx = np.nonzero((along > -r) & (perp2 < r * r))
+    if not len(c_idx):
+        return
+    s_idx = steps[c_idx]
     Rt = np.transpose(R[s_idx], (0, 2, 1)) / obj.scale  # local <- world, per candidate ray
     o_local = np.einsum("nij,nj->ni", Rt, sweep.origin - pos[s_idx]).astype(np.float32)
-    d_local = np.einsum("nij,nj->ni", Rt, d[s_idx, l_idx]).astype(np.float32)
+    d_local = np.einsum("nij,nj->ni", Rt, d[c_idx, l_idx]).astype(np.float32)
     em = embree_mesh(obj.mesh)
     sub, t, face = em.cast(o_local, d_local, max_t)
     if len(sub):
         cos = obj.scale * np.abs(np.einsum("ij,ij->i", em.normals[face], d_local[sub]))
         hits.update(s_idx[sub] * L + l_idx[sub], t, cos, em.reflectivity[face], obj.track_id,
                     obj.class_id)
+
+
+_FANS: "weakref.WeakKeyDictionary[SweepGeometry, tuple[np.ndarray, np.ndarray]]" = weakref.WeakKeyDictionary()
+
+
+def step_fans(sweep: SweepGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """Per firing step: the unit mean direction (S, 3) of its lasers and the largest angle (S,) rad
+    of any of them from it (with a small allowance for float32 directions); cached per sweep."""
+    fans = _FANS.get(sweep)
+    if fans is None:
+        d = sweep.directions.reshape(sweep.rays.steps, sweep.rays.lasers, 3).astype(np.float64)
+        mean = d.sum(axis=1)
+        mean /= np.maximum(np.linalg.norm(mean, axis=1, keepdims=True), 1e-12)
+        cos = np.clip(np.einsum("slj,sj->sl", d, mean), -1.0, 1.0)
+        fans = _FANS[sweep] = (mean, np.arccos(cos.min(axis=1)) + 1e-4)
+    return fans
 
 
 def cast_ground(hits: Hits, sweep: SweepGeometry, max_t: float) -> None:

@@ -119,3 +119,41 @@ def test_a_banked_glider_raises_one_wing_and_lowers_the_other():
 def test_wingbeat_slows_with_size():
     assert birds.wingbeat_hz(0.7) == pytest.approx(4.5)
     assert birds.wingbeat_hz(0.3) > 8 > birds.wingbeat_hz(1.6) * 3
+
+
+class _Still:
+    """A joint that holds a part where its body is: the part is cast as a mover, but never moves."""
+
+    def local_pose(self, t):
+        n = len(np.atleast_1d(t))
+        return np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), np.zeros((n, 3))
+
+
+def test_movers_are_culled_per_step_without_losing_a_ray():
+    # the same mesh at the same pose, cast once as a static object (the exact cone of rays) and
+    # once as a mover (the per-step fan test): the same hits, near, far, high, low and across the
+    # sweep's start, for an upright and a tilted sensor
+    from skyscan.generators import airframes, raycast
+    from skyscan.generators.sensors import sensor_model, sweep_rays
+    from skyscan.generators.sequence import mount_pose
+    from skyscan.generators.trajectories import static
+
+    mesh = airframes.airframe(np.random.default_rng(0), "octocopter", payload=True, gear=True)
+    for sensor, mount in (("hdl64e", {"height_m": SENSOR_Z}), ("dome64", {"height_m": 1.0, "pitch_deg": 20.0})):
+        g = group(model=sensor, mount=mount)
+        rays = sweep_rays(sensor_model(sensor), 10.0)
+        sweep = raycast.SweepGeometry.from_pose(rays, mount_pose(g))
+        steps = rays.t_offset_ns[:: rays.lasers] * 1e-9
+        seen = 0
+        for x, y, z, scale in ((3.0, 0.0, SENSOR_Z, 1.5), (25.0, -0.2, SENSOR_Z - 1, 2.0), (8.0, 4.0, 9.0, 1.0), (-3.0, -0.5, SENSOR_Z, 1.0),
+                               (1.5, 1.0, SENSOR_Z, 1.0), (6.0, -3.0, -1.0, 2.0)):
+            still = SceneObject(1, mesh, static((x, y, z), 0.7), scale)
+            mover = SceneObject(1, mesh, static((x, y, z), 0.7), scale, joint=_Still())
+            assert mover.moving and not still.moving
+            a, b = raycast.Hits.empty(len(sweep.directions)), raycast.Hits.empty(len(sweep.directions))
+            raycast.cast_static(a, still, sweep, 130.0)
+            raycast.cast_moving(b, mover, sweep, steps, 130.0)
+            seen += int(np.isfinite(a.t).sum() > 0)
+            np.testing.assert_array_equal(np.isfinite(a.t), np.isfinite(b.t))
+            np.testing.assert_allclose(a.t[np.isfinite(a.t)], b.t[np.isfinite(b.t)], atol=1e-4)
+        assert seen >= 4  # those in this sensor's view
