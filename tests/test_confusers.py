@@ -197,3 +197,29 @@ def test_hard_tracking_puts_drones_and_flapping_birds_in_one_sky():
     assert np.ptp([drones[0].box(k)[1] for k in t], axis=0).max() < 1e-9
     flapping = [b for b in flock if b.parts[0].joint.amplitude_rad > 0 and b.parts[0].joint.flaps == 0]
     assert flapping and all(np.ptp([b.box(k)[1][2] for k in t]) > 0.02 * b.scale for b in flapping)
+
+
+def test_gliding_birds_circle_banked_into_the_turn():
+    g = _group({"birds": [8, 8], "gliding_fraction": 1.0, "bank_deg": [10.0, 25.0]}, frames=20,
+               trees=[0, 0], primitives=[0, 0], drones=[0, 0], field_size_m=80.0)
+    objs = build_objects(np.random.default_rng(4), g, 2.0, np.linspace(0, 2.0, 21))
+    bodies = [o for o in objs if o.labelled]
+    assert len(bodies) == 8
+    for b in bodies:
+        (seg,) = b.trajectory.segments
+        radius = b.trajectory.speed_mps / abs(seg.turn_rate_rps)
+        assert 8.0 <= radius <= 25.0
+        left, right = b.parts
+        assert left.joint.amplitude_rad == 0.0  # still wings
+        tilt = left.joint.elevation(np.zeros(1))[0] - right.joint.elevation(np.zeros(1))[0]
+        # a left turn (counter-clockwise) lowers the left wing: 2 x bank of 10-25 degrees
+        assert np.sign(tilt) == -np.sign(seg.turn_rate_rps)
+        assert np.deg2rad(20) - 1e-9 <= abs(tilt) <= np.deg2rad(50) + 1e-9
+
+
+def test_the_test_split_draws_its_own_birds():
+    from skyscan.generators.config import TEST_POOL_SEED_OFFSET
+    from skyscan.generators.dataset import test_pools
+    g = _group({"birds": [1, 1], "pool_seed": 3})
+    assert test_pools(g).scene.confusers.pool_seed == 3 + TEST_POOL_SEED_OFFSET
+    assert test_pools(g).scene.confusers.birds == (1, 1)
