@@ -11,6 +11,7 @@ from skyscan.generators import airframes, clutter
 from skyscan.generators.config import GroupConfig, SceneConfig
 from skyscan.generators.confusers import bounds_at
 from skyscan.generators.layout import object_meshes, place, random_drone
+from skyscan.generators.presets import resolve
 from skyscan.generators.scenarios import build_objects
 from skyscan.generators.scene import boxes_overlap
 from skyscan.taxonomy import CLASSES, CONFUSER_NAMES, class_by_name, is_confuser, is_drone
@@ -169,3 +170,56 @@ def test_airframe_pool_mixes_kinds_scaled_to_their_span():
     bodies = [random_drone(np.random.default_rng(k), cfg) for k in range(40)]
     assert {b.mesh.kind for b in bodies} == {"octocopter", "fixed_wing"}
     assert all(0.2 <= b.scale <= 2.0 for b in bodies)
+
+
+def test_hard_preset_has_the_paper_layout_with_confusers():
+    hard, name = resolve("hard")
+    paper, _ = resolve("paper")
+    assert name == "hard" and hard.seed != paper.seed
+    h, p = hard.groups[0], paper.groups[0]
+    assert h.scene.confusers.any and h.scene.airframes
+    # the same layout as paper: single-frame scenes, split 4:1, the same sensor and field
+    assert (h.scenario, h.count, h.frames, hard.train_fraction) == (p.scenario, p.count, p.frames,
+                                                                     paper.train_fraction)
+    assert h.sensor == p.sensor and h.scene.field_size_m == p.scene.field_size_m
+
+
+def test_hard_tracking_puts_drones_and_flapping_birds_in_one_sky():
+    cfg, _ = resolve("hard-tracking")
+    g = cfg.groups[0]
+    assert g.frames > 1 and g.scenario != "static" and g.scene.confusers.birds[0] >= 1
+    objs = build_objects(np.random.default_rng(2), g, 5.0, np.linspace(0, 5.0, 51))
+    drones = [o for o in objs if o.class_id == class_by_name("drone").id]
+    flock = [o for o in objs if o.labelled and o.class_id == class_by_name("bird").id]
+    assert drones and len(flock) >= 3 and all(o.moving for o in drones + flock)
+    # across frames a rigid drone keeps its box, a flapping bird's box changes with its wings
+    t = np.arange(5) * 0.1
+    assert np.ptp([drones[0].box(k)[1] for k in t], axis=0).max() < 1e-9
+    flapping = [b for b in flock if b.parts[0].joint.amplitude_rad > 0 and b.parts[0].joint.flaps == 0]
+    assert flapping and all(np.ptp([b.box(k)[1][2] for k in t]) > 0.02 * b.scale for b in flapping)
+
+
+def test_gliding_birds_circle_banked_into_the_turn():
+    g = _group({"birds": [8, 8], "gliding_fraction": 1.0, "bank_deg": [10.0, 25.0]}, frames=20,
+               trees=[0, 0], primitives=[0, 0], drones=[0, 0], field_size_m=80.0)
+    objs = build_objects(np.random.default_rng(4), g, 2.0, np.linspace(0, 2.0, 21))
+    bodies = [o for o in objs if o.labelled]
+    assert len(bodies) == 8
+    for b in bodies:
+        (seg,) = b.trajectory.segments
+        radius = b.trajectory.speed_mps / abs(seg.turn_rate_rps)
+        assert 8.0 <= radius <= 25.0
+        left, right = b.parts
+        assert left.joint.amplitude_rad == 0.0  # still wings
+        tilt = left.joint.elevation(np.zeros(1))[0] - right.joint.elevation(np.zeros(1))[0]
+        # a left turn (counter-clockwise) lowers the left wing: 2 x bank of 10-25 degrees
+        assert np.sign(tilt) == -np.sign(seg.turn_rate_rps)
+        assert np.deg2rad(20) - 1e-9 <= abs(tilt) <= np.deg2rad(50) + 1e-9
+
+
+def test_the_test_split_draws_its_own_birds():
+    from skyscan.generators.config import TEST_POOL_SEED_OFFSET
+    from skyscan.generators.dataset import test_pools
+    g = _group({"birds": [1, 1], "pool_seed": 3})
+    assert test_pools(g).scene.confusers.pool_seed == 3 + TEST_POOL_SEED_OFFSET
+    assert test_pools(g).scene.confusers.birds == (1, 1)
