@@ -1,7 +1,6 @@
 """The ``skyscan`` command line (the contract is in DESIGN.md).
 
-Errors are one line on stderr and exit status 1; ``--verbose`` adds the traceback. Subcommands whose
-part of skyscan has not landed yet say so and exit 1.
+Errors are one line on stderr and exit status 1; ``--verbose`` adds the traceback.
 """
 
 from __future__ import annotations
@@ -12,21 +11,8 @@ import sys
 import traceback
 from pathlib import Path
 
-from skyscan.errors import NotAvailableError, SkyscanError
+from skyscan.errors import SkyscanError
 from skyscan.version import FORMAT_VERSION, __version__
-
-_PENDING = {
-    "run": "running methods (skyscan.methods and the run harness)",
-    "evaluate": "evaluation (skyscan.metrics)",
-    "bench": "benchmark suites",
-    "leaderboard": "leaderboards",
-}
-
-
-def _not_yet(args: argparse.Namespace) -> int:
-    raise NotAvailableError(f"'skyscan {args.command}' is not available yet: {_PENDING[args.command]} "
-                            "has not landed in this version of skyscan")
-
 
 def _cmd_info(args: argparse.Namespace) -> int:
     from .info import dataset_summary, format_summary
@@ -128,27 +114,9 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("methods", parents=[common], help="list registered methods")
     m.set_defaults(func=_cmd_methods)
 
-    r = sub.add_parser("run", parents=[common], help="run a method over a dataset")
-    r.add_argument("method")
-    r.add_argument("--dataset", required=True, type=Path)
-    r.add_argument("--out", required=True, type=Path)
-    r.set_defaults(func=_not_yet)
+    from .commands import add_bench_commands  # run, evaluate, bench, leaderboard
 
-    e = sub.add_parser("evaluate", parents=[common], help="score a run folder")
-    e.add_argument("run_dir", type=Path)
-    e.set_defaults(func=_not_yet)
-
-    b = sub.add_parser("bench", parents=[common], help="run a frozen suite")
-    b.add_argument("suite")
-    b.add_argument("--out", required=True, type=Path)
-    b.add_argument("--methods", nargs="*")
-    b.add_argument("--executor", choices=["local", "ray"], default="local")
-    b.set_defaults(func=_not_yet)
-
-    lb = sub.add_parser("leaderboard", parents=[common], help="render a suite's results")
-    lb.add_argument("results_dir", type=Path)
-    lb.add_argument("--out", required=True, type=Path)
-    lb.set_defaults(func=_not_yet)
+    add_bench_commands(sub, common)
 
     vw = sub.add_parser("view", parents=[common], help="open a dataset (and a run) in Rerun")
     vw.add_argument("path", type=Path, help="a dataset folder or one sequence .mcap")

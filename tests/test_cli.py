@@ -7,7 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
 
 from skyscan.bench.cli import main
 
@@ -43,13 +42,6 @@ def test_error_is_one_line_and_verbose_adds_traceback(tmp_path: Path):
                                                "dataset folder"]
     out = subprocess.run(cmd + ["--verbose"], capture_output=True, text=True)
     assert out.returncode == 1 and "Traceback" in out.stderr
-
-
-@pytest.mark.parametrize("argv", [["run", "m", "--dataset", "d", "--out", "o"], ["evaluate", "r"],
-                                  ["bench", "quick", "--out", "o"]])
-def test_pending_subcommands_say_so(argv, capsys):
-    assert main(argv) == 1
-    assert "is not available yet" in capsys.readouterr().err
 
 
 def test_methods_lists_without_error(capsys):
