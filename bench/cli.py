@@ -71,6 +71,12 @@ def _preset_names() -> list[str]:
         return []
 
 
+def _cmd_track(args: argparse.Namespace) -> int:
+    from .track_protocol import run_track
+
+    return run_track(args)
+
+
 def _cmd_perf(args: argparse.Namespace) -> int:
     from .perf import run_perf
 
@@ -144,6 +150,20 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("--run", type=Path)
     vw.add_argument("--save", type=Path)
     vw.set_defaults(func=_not_yet)
+
+    tk = sub.add_parser("track", parents=[common], help="the tracking protocol: trackers over datasets, "
+                        "continuity and MOT scores")
+    tk.add_argument("datasets", nargs="+", type=Path, metavar="DATASET")
+    tk.add_argument("--methods", nargs="+", default=["rbnn-voxnet-kf", "rbnn-voxnet-corr"])
+    tk.add_argument("--detector", required=True, type=Path, help="detector checkpoint (trained if missing "
+                    "and --train is given)")
+    tk.add_argument("--train", type=Path, default=None, help="dataset whose train split trains the detector")
+    tk.add_argument("--seed", type=int, default=0, help="detector training seed")
+    tk.add_argument("--param", action="append", metavar="KEY=VALUE", help="a tracker parameter (repeatable)")
+    tk.add_argument("--threshold-m", type=float, default=1.0, help="centre distance of a match (m)")
+    tk.add_argument("--min-points", type=int, default=5, help="fewer returns than this: the drone is hidden")
+    tk.add_argument("--json", type=Path, default=None, help="also write everything to this file")
+    tk.set_defaults(func=_cmd_track)
 
     pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")
     pf.add_argument("what", choices=["generate", "segment", "pipeline", "io"])

@@ -14,7 +14,7 @@ Template update rule: the template is blended with the matched window only when 
 confident (similarity >= ``update_threshold``): ``T <- (1 - update_rate) T + update_rate W``, both at
 unit mass. A drone half hidden by leaves thus does not teach the template leaves.
 
-Grids are occupancy counts smoothed by a Gaussian of ``blur_vox`` voxels, so that the similarity
+Grids are occupancy smoothed by a Gaussian of ``blur_vox`` voxels, so that the similarity
 degrades smoothly with a voxel of misalignment instead of dropping to zero.
 """
 
@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 from scipy.ndimage import gaussian_filter
+
+from .voxels import rasterise as occupancy
 
 EPS = 1e-12
 
@@ -67,12 +69,13 @@ class Match:
 
 def rasterise(points: np.ndarray, center: np.ndarray, shape: tuple[int, int, int], voxel_m: float,
               blur_vox: float) -> VoxelGrid:
-    """Voxelise world points (N, 3) into a grid of ``shape`` centred on ``center`` (3,), smoothed."""
+    """Occupancy of world points (N, 3) in a grid of ``shape`` centred on ``center`` (3,), smoothed.
+
+    The occupancy is the detector's (:func:`skyscan.methods.voxels.rasterise`), so that templates
+    and descriptors see points alike.
+    """
     origin = np.asarray(center, float) - np.array(shape) * voxel_m / 2
-    idx = np.floor((np.asarray(points, float) - origin) / voxel_m).astype(np.int64)
-    inside = np.all((idx >= 0) & (idx < np.array(shape)), axis=1)
-    flat = np.ravel_multi_index(idx[inside].T, shape)
-    values = np.bincount(flat, minlength=int(np.prod(shape))).reshape(shape).astype(np.float32)
+    values = occupancy(points, origin, voxel_m, shape)[0]
     if blur_vox > 0:
         values = gaussian_filter(values, blur_vox, mode="constant", truncate=3.0)
     return VoxelGrid(values, origin, float(voxel_m))

@@ -51,7 +51,7 @@ def test_bhattacharyya_by_hand():
 def test_rasterise_puts_points_in_the_right_voxels():
     g = corr.rasterise(np.array([[0.05, 0.05, 0.05], [0.05, 0.05, 0.06], [0.35, 0.15, 0.05],
                                  [9.0, 9.0, 9.0]]), np.array([0.2, 0.2, 0.2]), (4, 4, 4), 0.1, 0.0)
-    assert g.values[0, 0, 0] == 2 and g.values[3, 1, 0] == 1 and g.values.sum() == 3
+    assert g.values[0, 0, 0] == 1 and g.values[3, 1, 0] == 1 and g.values.sum() == 2  # occupancy
 
 
 def test_search_finds_a_shifted_drone_beside_leaves():

@@ -1,0 +1,155 @@
+"""``skyscan track``: the tracking protocol (the paper's section 5.1 and past it).
+
+1. **Detector.** Tracking presets have no training split (``canopy-pass`` has ``train_fraction``
+   0), so the detector is trained once on the training split of another dataset (by default a
+   ``paper``-style one of another seed: an upright HDL-64E) with its voxel grids in the
+   gravity-aligned world orientation, saved as a checkpoint, and loaded by every tracker. The
+   tracked scenes (a tilted or dome sensor) are thus never seen in training.
+2. **Tracking.** Each method runs online over every sequence of the given datasets.
+3. **Scoring.** Per sequence, the drones' ground truth (label centres moved to the world frame;
+   hidden = fewer than ``--min-points`` returns) against the confirmed and coasting tracks, by
+   :mod:`skyscan.metrics.tracking`; sequences combine by summing counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from skyscan.errors import SkyscanError
+from skyscan.format import Dataset
+from skyscan.frame import Frame
+from skyscan.registry import methods as registry
+from skyscan.taxonomy import DRONE_ID
+
+from ..metrics.tracking import METRICS, SequenceScores, TrackingFrame, evaluate_sequence, summarize
+from ..methods.pipelines import RbnnVoxNet
+from .progress import progress
+
+#: the track statuses scored (a tentative track is not yet a claim that a drone is there)
+SCORED = ("confirmed", "coasting")
+
+
+class ProtocolError(SkyscanError):
+    """A tracking-protocol input is missing or wrong."""
+
+
+def ground_truth(frame: Frame, min_points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The frame's drones: ids (G,), world centres (G, 3), hidden flags (G,)."""
+    drones = [o for o in frame.objects if o.class_id == DRONE_ID]
+    pose = np.asarray(frame.sensor_pose, float)
+    ids = np.array([o.track_id for o in drones], np.int64)
+    centres = np.array([o.center for o in drones], float).reshape(-1, 3) @ pose[:3, :3].T + pose[:3, 3]
+    hidden = np.array([o.num_points < min_points for o in drones], bool)
+    return ids, centres, hidden
+
+
+def tracking_frame(frame: Frame, tracks, min_points: int) -> TrackingFrame:
+    ids, centres, hidden = ground_truth(frame, min_points)
+    scored = [t for t in tracks if t.status in SCORED]
+    return TrackingFrame(frame.timestamp_ns, ids, centres, hidden,
+                         np.array([t.track_id for t in scored], np.int64),
+                         np.array([t.position for t in scored], float).reshape(-1, 3))
+
+
+def train_detector(dataset: Path, out: Path, seed: int = 0, **params: Any) -> Path:
+    """Train the world-frame RbnnVoxNet on the ``train`` split of ``dataset``; save to ``out``."""
+    ds = Dataset(dataset)
+    ids = ds.split("train") if "train" in ds.manifest.splits else ds.sequence_ids
+
+    class _Frames:  # re-iterable, as Method.fit asks
+        def __iter__(self):
+            for sid in ids:
+                yield from ds.frames(sid)
+
+    det = RbnnVoxNet(frame="world", seed=seed, **params).fit(_Frames())
+    out.parent.mkdir(parents=True, exist_ok=True)
+    det.save(out)
+    return out
+
+
+def run_sequence(method, ds: Dataset, sid: str, min_points: int) -> tuple[list[TrackingFrame], list[float]]:
+    """One sequence, online; its scoring frames and the per-frame wall times (s)."""
+    method.reset()
+    out, times = [], []
+    for frame in ds.frames(sid):
+        t0 = time.perf_counter()
+        res = method.step(frame)
+        times.append(time.perf_counter() - t0)
+        out.append(tracking_frame(frame, res.tracks, min_points))
+    return out, times
+
+
+def run_protocol(datasets: list[Path], method_names: list[str], detector: Path, params: dict[str, Any],
+                 threshold_m: float = 1.0, min_points: int = 5) -> dict:
+    """Every method over every sequence; per-sequence and combined metrics."""
+    if not detector.is_file():
+        raise ProtocolError(f"detector checkpoint {detector} not found (train one with --train DATASET)")
+    sets = [Dataset(d) for d in datasets]
+    result: dict[str, Any] = {"datasets": [str(d) for d in datasets], "detector": str(detector),
+                              "params": params, "threshold_m": threshold_m, "min_points": min_points,
+                              "metrics": {k: {"direction": v[0], "unit": v[1], "combine": v[2]}
+                                          for k, v in METRICS.items()},
+                              "methods": {}}
+    total = sum(len(d.sequence_ids) for d in sets) * len(method_names)
+    bar = progress(total, "track")
+    for name in method_names:
+        method = registry.create(name, detector_checkpoint=str(detector), **params).fit([])
+        per_seq, scores, frame_times = {}, [], []
+        for ds in sets:
+            for sid in ds.sequence_ids:
+                frames, times = run_sequence(method, ds, sid, min_points)
+                s: SequenceScores = evaluate_sequence(frames, threshold_m)
+                scores.append(s)
+                frame_times += times
+                per_seq[f"{ds.root.name}/{sid}"] = summarize(s)
+                bar.update(1)
+        result["methods"][name] = {"combined": summarize(scores), "sequences": per_seq,
+                                   "frame_ms_p50": float(np.percentile(frame_times, 50) * 1e3),
+                                   "frame_ms_p95": float(np.percentile(frame_times, 95) * 1e3)}
+    bar.close()
+    return result
+
+
+COLUMNS = ("coverage", "longest_gap_s", "mean_longest_gap_s", "mean_tid_s", "same_id_after_occlusion",
+           "occlusions", "id_switches", "fragmentations", "rmse_m", "mota", "idf1", "hota")
+
+
+def format_table(result: dict) -> str:
+    head = f"{'method':<18}" + "".join(f"{c:>14}" for c in COLUMNS)
+    lines = [head]
+    for name, r in result["methods"].items():
+        c = r["combined"]
+        lines.append(f"{name:<18}" + "".join(f"{c[k]:>14.3f}" for k in COLUMNS))
+    return "\n".join(lines)
+
+
+def _parse_params(items: list[str]) -> dict[str, Any]:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ProtocolError(f"--param wants KEY=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        try:
+            out[k] = json.loads(v)
+        except json.JSONDecodeError:
+            out[k] = v
+    return out
+
+
+def run_track(args: argparse.Namespace) -> int:
+    if args.train is not None and not args.detector.is_file():
+        print(f"track: training the detector on {args.train} -> {args.detector} ...", file=sys.stderr)
+        train_detector(args.train, args.detector, seed=args.seed)
+    res = run_protocol(args.datasets, args.methods, args.detector, _parse_params(args.param),
+                       args.threshold_m, args.min_points)
+    print(format_table(res))
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=2))
+    return 0
