@@ -2,7 +2,9 @@
 descriptor with and without the range-dependent smoothing (Fig. 2).
 
 Scenes come from a preset's own seeds (the ``paper`` preset: HDL-64E 3 m above the objects'
-ground); the method parameters are the methods' own defaults, chosen elsewhere, never here.
+ground). Both figures go through the paper detector's own stages (``rbnn-voxnet``:
+:meth:`segment`, :meth:`clusters`, :meth:`describe`) with its default parameters, chosen by the
+methods, never here.
 """
 
 from __future__ import annotations
@@ -18,13 +20,8 @@ from skyscan.frame import Frame
 from skyscan.taxonomy import DRONE_ID
 from ..generators.presets import resolve
 from ..generators.sequence import generate_frames
-from ..methods import rbnn, voxels
+from ..methods.pipelines import RbnnVoxNet
 
-#: RBNN radius and minimum cluster size: the authors' public code used 4 m and 5 points (facts.md);
-#: 4 m merges a drone with a tree it passes, so the figure uses the smallest radius that keeps a
-#: canopy whole at 20 m on the HDL-64E (0.33° between beams is 0.12 m there) with margin.
-RBNN_RADIUS_M = 1.0
-RBNN_MIN_SIZE = 5
 #: Fig. 1's 3D view stretches height, since a paper scene is 50 m wide and a few metres high.
 Z_STRETCH = 3.0
 #: The far range of Fig. 2's third panel, m: the blur the descriptor would get there.
@@ -50,7 +47,7 @@ def find_drone_scene(preset: str = "paper", tries: int = 200, min_objects: int =
     for seed in np.random.SeedSequence(cfg.seed).spawn(tries):
         frame = next(generate_frames(group, seed))
         drones = [o for o in frame.objects if o.class_id == DRONE_ID and o.num_points >= MIN_DRONE_POINTS]
-        scanned = sum(o.num_points >= RBNN_MIN_SIZE for o in frame.objects)
+        scanned = sum(o.num_points >= RbnnVoxNet().min_size for o in frame.objects)
         if drones and scanned >= min_objects:
             pose = np.asarray(frame.sensor_pose)
             xyz = frame.points.xyz.astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
@@ -71,7 +68,8 @@ def _metric_axes(ax, xyz: np.ndarray, z_stretch: float) -> None:
 def plot_segmented_scene(scene: DroneScene) -> Figure:
     """Fig. 1: every RBNN cluster in its own colour, the drone's cluster grey (as in the paper)."""
     xyz = scene.xyz_world
-    labels = rbnn.rbnn(xyz, RBNN_RADIUS_M, RBNN_MIN_SIZE)
+    det = RbnnVoxNet()
+    labels = det.segment(scene.frame)
     drone_pts = scene.frame.points.instance == scene.track_id
     is_drone = np.isin(labels, np.unique(labels[drone_pts & (labels >= 0)]))
     cmap = matplotlib.colormaps["tab10"]
@@ -98,44 +96,47 @@ def plot_segmented_scene(scene: DroneScene) -> Figure:
     top.set_ylabel("y (m)")
     top.set_title("from above (triangle: the sensor)", fontsize=9)
     top.grid(alpha=0.3)
-    fig.suptitle(f"Fig. 1: a paper scene segmented by RBNN (r = {RBNN_RADIUS_M} m, at least "
-                 f"{RBNN_MIN_SIZE} points): {int(labels.max()) + 1} clusters; the grey one is the drone",
+    fig.suptitle(f"Fig. 1: a paper scene segmented by RBNN (r = {det.radius} m, at least "
+                 f"{det.min_size} points): {int(labels.max()) + 1} clusters; the grey one is the drone",
                  fontsize=10)
     return fig
 
 
 def drone_descriptors(scene: DroneScene, far_m: float = FAR_M) -> dict[str, np.ndarray]:
-    """The drone's voxel grid: unsmoothed, smoothed for its range, and smoothed as if ``far_m`` away.
+    """The drone's cluster as ``rbnn-voxnet`` describes it: unsmoothed, smoothed for its range,
+    and smoothed as if ``far_m`` away (its default parameters; "unsmoothed" sets both σ terms to 0).
 
-    The descriptor is the methods' default :class:`~skyscan.methods.voxels.VoxelConfig`,
-    gravity-aligned (the sensor pose's rotation); "unsmoothed" sets both σ terms to 0.
+    Returns
+    -------
+    dict with ``raw``, ``smoothed``, ``far`` (float32 (N, N, N) each), ``range_m`` and ``points``.
     """
-    pts = scene.frame.points
-    xyz = pts.xyz[pts.instance == scene.track_id].astype(np.float64)
-    owner = np.zeros(len(xyz), np.int64)
-    rotation = np.asarray(scene.frame.sensor_pose)[:3, :3]
-    cfg = voxels.VoxelConfig()
-    rng_m = float(np.linalg.norm(xyz.mean(axis=0)))
-    flat = replace(cfg, sigma0_m=0.0, sigma_per_m=0.0)
-    return {
-        "range_m": np.float64(rng_m),
-        "raw": voxels.describe(xyz, owner, 1, np.array([rng_m]), flat, rotation)[0],
-        "smoothed": voxels.describe(xyz, owner, 1, np.array([rng_m]), cfg, rotation)[0],
-        "far": voxels.describe(xyz, owner, 1, np.array([far_m]), cfg, rotation)[0],
-    }
+    det = RbnnVoxNet()
+    labels = det.segment(scene.frame)
+    on_drone = labels[(scene.frame.points.instance == scene.track_id) & (labels >= 0)]
+    k = int(np.bincount(on_drone).argmax())  # the cluster holding most of the drone's returns
+    batch = det.clusters(scene.frame, labels)
+    keep = batch.owner == k
+    one = replace(batch, points=batch.points[keep], owner=np.zeros(int(keep.sum()), np.int64),
+                  center=batch.center[k:k + 1], extent=batch.extent[k:k + 1],
+                  num_points=batch.num_points[k:k + 1], range=batch.range[k:k + 1],
+                  rotation=batch.rotation[k:k + 1])
+    far = replace(one, range=np.full(1, far_m, one.range.dtype))
+    flat = RbnnVoxNet(sigma0_m=0.0, sigma_per_m=0.0)
+    return {"raw": flat.describe(one)[0], "smoothed": det.describe(one)[0], "far": det.describe(far)[0],
+            "range_m": np.float64(one.range[0]), "points": np.int64(one.num_points[0])}
 
 
 def plot_voxel_descriptor(scene: DroneScene) -> Figure:
     """Fig. 2: the drone's occupancy grid, smoothed with σ(its range), and with σ(:data:`FAR_M`),
     as maximum projections from above (x-y) and from the side (x-z), on one colour scale."""
     d = drone_descriptors(scene)
-    cfg = voxels.VoxelConfig()
+    cfg = RbnnVoxNet().voxel_config
     occupied = np.argwhere(d["far"] > 0.02 * d["far"].max())
     lo = np.maximum(occupied.min(axis=0) - 1, 0)
     hi = np.minimum(occupied.max(axis=0) + 2, cfg.size)
     sigma = lambda r: (cfg.sigma0_m + cfg.sigma_per_m * r) / cfg.voxel_m  # noqa: E731, in voxels
     rng_m = float(d["range_m"])
-    n = int((scene.frame.points.instance == scene.track_id).sum())
+    n = int(d["points"])
     fig = Figure(figsize=(10, 5.6), layout="constrained")
     axes = fig.subplots(2, 3)
     panels = (("raw", f"occupancy, no smoothing ({int((d['raw'] > 0).sum())} voxels)"),
@@ -150,7 +151,7 @@ def plot_voxel_descriptor(scene: DroneScene) -> Figure:
             axes[row, k].set_ylabel(ylabel)
         axes[0, k].set_title(title, fontsize=9)
     fig.colorbar(im, ax=axes, shrink=0.8, label="grid value (maximum along the view; each grid's peak is 1)")
-    fig.suptitle(f"Fig. 2: voxel descriptor of a drone ({n} points, {rng_m:.1f} m away; {cfg.size}³ "
-                 f"grid of {cfg.voxel_m} m voxels, σ(r) = {cfg.sigma0_m} m + {cfg.sigma_per_m}·r); "
-                 "top: from above, bottom: from the side", fontsize=9)
+    fig.suptitle(f"Fig. 2: rbnn-voxnet's descriptor of a drone ({n} points, {rng_m:.1f} m away; "
+                 f"{cfg.size}³ × {cfg.voxel_m} m voxels, σ(r) = {cfg.sigma0_m} m + {cfg.sigma_per_m}·r)\n"
+                 "top: seen from above; bottom: from the side", fontsize=9)
     return fig

@@ -76,18 +76,36 @@ def test_range_plot_draws_one_line_per_sensor_and_zero_at_the_floor():
     assert y[-1] == pytest.approx(0.05)
 
 
-@pytest.mark.slow
-def test_fig2_descriptor_smoothing_spreads_the_drone():
-    from skyscan.bench.figures_methods import MIN_DRONE_POINTS, drone_descriptors, find_drone_scene
+def _drone_scene():
+    """A hand-made frame: a drone of 2 x 4 x 2 returns 10 m ahead (x 9.925, 10.075; y -0.225 ..
+    0.225 by 0.15; z 0, 0.05), and a far post."""
+    from skyscan.bench.figures_methods import DroneScene
+    from skyscan.frame import Frame, ObjectLabel, Points
 
-    scene = find_drone_scene()
-    drone = next(o for o in scene.frame.objects if o.track_id == scene.track_id)
-    assert drone.class_id == 1 and drone.num_points >= MIN_DRONE_POINTS
-    # the paper preset's mount: upright, 3 m above the objects' ground
-    pose = np.asarray(scene.frame.sensor_pose)
-    np.testing.assert_allclose(scene.xyz_world[:, 2], scene.frame.points.xyz[:, 2] + pose[2, 3], atol=1e-5)
+    drone = np.array([(x, y, z) for x in (9.925, 10.075) for y in (-0.225, -0.075, 0.075, 0.225)
+                      for z in (0.0, 0.05)])
+    post = np.array([(-20.0, 5.0, z) for z in np.linspace(0, 2, 30)])
+    xyz = np.vstack([drone, post]).astype(np.float32)
+    n, m = len(drone), len(post)
+    pts = Points(xyz=xyz, intensity=np.ones(n + m, np.float32), ring=np.zeros(n + m, np.uint16),
+                 t_offset_ns=np.zeros(n + m, np.uint32),
+                 instance=np.r_[np.full(n, 1), np.full(m, 2)].astype(np.uint32),
+                 class_id=np.r_[np.full(n, 1), np.full(m, 4)].astype(np.uint8))
+    label = ObjectLabel(1, 1, (10.0, 0.0, 0.0), (0.6, 0.6, 0.1), (0, 0, 0, 1), (0, 0, 0), 0, n, True)
+    frame = Frame(timestamp_ns=0, sensor_pose=np.eye(4), points=pts, objects=(label,))
+    return DroneScene(frame, xyz.astype(np.float64), 1), n
+
+
+def test_fig2_descriptor_is_the_drones_cluster_and_smoothing_spreads_it():
+    from skyscan.bench.figures_methods import drone_descriptors
+
+    scene, n = _drone_scene()
     d = drone_descriptors(scene)
+    assert int(d["points"]) == n == 16 and float(d["range_m"]) == pytest.approx(10.0, abs=1e-3)
     assert set(np.unique(d["raw"])) == {0.0, 1.0}
+    # a 32³ grid of 0.15 m voxels centred on the box centre (10, 0, 0.025) has a cell edge there:
+    # edges at x = 10 ± 0.15 k, y = ± 0.15 k, z = 0.025 ± 0.15 k, so every return has a cell of its own
+    assert int(d["raw"].sum()) == 16
     assert d["smoothed"].max() == pytest.approx(1.0) and d["far"].max() == pytest.approx(1.0)  # peak 1
     occupied = d["raw"] > 0
     assert (d["far"][occupied] > 0).all()  # the blur spreads the drone, never loses a voxel of it
