@@ -137,6 +137,8 @@ def build_parser() -> argparse.ArgumentParser:
     fg = sub.add_parser("figures", parents=[common], help="regenerate the README's figures (PNG)")
     fg.add_argument("--out", type=Path, default=Path("docs/figures"), help="folder for the PNGs")
     fg.add_argument("--only", nargs="*", metavar="NAME", help="only these figures (default: all)")
+    fg.add_argument("--work", type=Path, default=Path("data/figures"),
+                    help="where generated datasets and the trained detector are kept between calls")
     fg.add_argument("--no-progress", action="store_true", help="no progress bar")
     fg.set_defaults(func=_cmd_figures)
 

@@ -3,6 +3,8 @@
 Every figure is computed from scratch (generated scenes, seeded by their preset) by one call, so
 ``skyscan figures --only NAME`` reproduces exactly the file the README shows. A figure whose method
 has not landed in this version of skyscan is not drawn: the command names what it needs and exits 1.
+The figures that need data files or a trained detector make them once in ``--work`` (default
+``data/figures``) and reuse them.
 """
 
 from __future__ import annotations
@@ -33,31 +35,37 @@ class FigureSpec:
     name: str
     caption: str
     needs: tuple[str, ...]
-    draw: Callable[[], Figure]
+    draw: Callable[[Path], Figure]
 
 
-def _range() -> Figure:
+def _range(work: Path) -> Figure:
     from .figures_data import plot_range, range_data
 
     return plot_range(range_data())
 
 
-def _tilt() -> Figure:
+def _tilt(work: Path) -> Figure:
     from .figures_data import plot_tilt, tilt_data
 
     return plot_tilt(tilt_data(scenes=150))
 
 
-def _segmented() -> Figure:
+def _segmented(work: Path) -> Figure:
     from .figures_methods import find_drone_scene, plot_segmented_scene
 
     return plot_segmented_scene(find_drone_scene())
 
 
-def _descriptor() -> Figure:
+def _descriptor(work: Path) -> Figure:
     from .figures_methods import find_drone_scene, plot_voxel_descriptor
 
     return plot_voxel_descriptor(find_drone_scene())
+
+
+def _canopy(work: Path) -> Figure:
+    from .figures_tracking import plot_canopy_tracks, track_canopy_pass
+
+    return plot_canopy_tracks(track_canopy_pass(work))
 
 
 FIGURES: tuple[FigureSpec, ...] = (
@@ -65,6 +73,9 @@ FIGURES: tuple[FigureSpec, ...] = (
                ("skyscan.methods.rbnn",), _segmented),
     FigureSpec("fig2-voxel-descriptor", "a drone's voxel descriptor with and without the "
                "range-dependent smoothing (paper Fig. 2)", ("skyscan.methods.voxels",), _descriptor),
+    FigureSpec("fig4-canopy-tracks", "a canopy pass tracked by the Kalman tracker and by the "
+               "correlation filter alone (paper Fig. 4)",
+               ("skyscan.methods.track_pipelines", "skyscan.metrics.tracking"), _canopy),
     FigureSpec("drone-points-vs-range", "drone returns against range, per sensor model", (), _range),
     FigureSpec("drone-visibility-vs-tilt", "share of drones seen against the mount's tilt", (), _tilt),
 )
@@ -119,7 +130,7 @@ def run_figures(args: argparse.Namespace) -> int:
                 bar.update()
                 continue
             t0 = time.perf_counter()
-            save_png(spec.draw(), out / f"{spec.name}.png")
+            save_png(spec.draw(Path(args.work)), out / f"{spec.name}.png")
             bar.write(f"wrote {out / spec.name}.png ({time.perf_counter() - t0:.1f} s): {spec.caption}",
                       file=sys.stderr)
             bar.update()

@@ -35,14 +35,15 @@ def test_save_png_writes_a_whole_png_of_the_figure_size(tmp_path: Path):
 def test_a_figure_whose_method_is_missing_is_not_drawn_and_says_what_it_needs(tmp_path: Path, capsys,
                                                                             monkeypatch):
     drawn = []
-    specs = (figures.FigureSpec("ok", "drawn", (), lambda: drawn.append(1) or _tiny_figure()),
-             figures.FigureSpec("later", "not drawn", ("skyscan.methods.not_landed",), _tiny_figure))
+    specs = (figures.FigureSpec("ok", "drawn", (), lambda work: drawn.append(work) or _tiny_figure()),
+             figures.FigureSpec("later", "not drawn", ("skyscan.methods.not_landed",),
+                                lambda work: _tiny_figure()))
     monkeypatch.setattr(figures, "FIGURES", specs)
-    assert main(["figures", "--out", str(tmp_path), "--no-progress"]) == 1
+    assert main(["figures", "--out", str(tmp_path), "--work", str(tmp_path / "w"), "--no-progress"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == ("skyscan figures: error: not drawn: later needs skyscan.methods.not_landed, "
                        "which has not landed in this version of skyscan")
-    assert drawn == [1] and sorted(p.name for p in tmp_path.iterdir()) == ["ok.png"]
+    assert drawn == [tmp_path / "w"] and sorted(p.name for p in tmp_path.iterdir()) == ["ok.png"]
 
 
 def test_unknown_figure_is_one_error(tmp_path: Path, capsys):
@@ -110,3 +111,36 @@ def test_fig2_descriptor_is_the_drones_cluster_and_smoothing_spreads_it():
     occupied = d["raw"] > 0
     assert (d["far"][occupied] > 0).all()  # the blur spreads the drone, never loses a voxel of it
     assert (d["far"] > 0.01).sum() > 3 * occupied.sum()
+
+
+def test_fig4_draws_one_box_per_track_and_frame_hollow_when_coasting():
+    from matplotlib.patches import Rectangle
+
+    from skyscan.bench.figures_tracking import TRACKERS, TrackedPass, plot_canopy_tracks
+    from skyscan.frame import Frame, ObjectLabel, Points
+    from skyscan.results import TrackState
+
+    frames, tracks = [], {name: [] for name in TRACKERS}
+    for i in range(4):  # a drone flying +1 m in x per frame, 2 returns each
+        xyz = np.array([[5.0 + i, 0.0, 3.0], [5.1 + i, 0.0, 3.0]], np.float32)
+        pts = Points(xyz=xyz, intensity=np.ones(2, np.float32), ring=np.zeros(2, np.uint16),
+                     t_offset_ns=np.zeros(2, np.uint32), instance=np.ones(2, np.uint32),
+                     class_id=np.ones(2, np.uint8))
+        label = ObjectLabel(1, 1, (5.0 + i, 0.0, 3.0), (0.6, 0.6, 0.2), (0, 0, 0, 1), (10, 0, 0), 0, 2, True)
+        frames.append(Frame(timestamp_ns=i * 100_000_000, sensor_pose=np.eye(4), points=pts, objects=(label,)))
+    cov = np.eye(6)
+    kf, corr = TRACKERS
+    for i in range(4):  # the Kalman track coasts in frame 2; the correlation track dies after frame 1
+        status = "coasting" if i == 2 else "confirmed"
+        tracks[kf].append((TrackState(1, np.array([5.0 + i, 0, 3]), np.zeros(3), cov, status, 0.9),))
+        tracks[corr].append((TrackState(2, np.array([5.0 + i, 0, 3]), np.zeros(3), cov, "confirmed", 0.9),)
+                            if i < 2 else ())
+    metrics = {kf: {"coverage": 1.0}, corr: {"coverage": 0.5}}
+    fig = plot_canopy_tracks(TrackedPass("s", frames, tracks, metrics))
+    for ax in fig.axes[:2]:
+        boxes = [p for p in ax.patches if isinstance(p, Rectangle)]
+        assert len(boxes) == 4 + 2
+        hollow = [b for b in boxes if b.get_fill() is False or b.get_facecolor()[3] == 0]
+        assert len(hollow) == 1
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert any("coverage 100%" in s for s in labels) and any("coverage 50%" in s for s in labels)

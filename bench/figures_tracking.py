@@ -1,0 +1,130 @@
+"""Figures that need a trained detector: the canopy pass tracked two ways (the paper's Fig. 4).
+
+The detector is trained the way the tracking protocol trains it (:mod:`.track_protocol`): once, on
+the ``train`` split of a ``paper`` dataset of another seed than the preset's, with world-frame voxel
+grids, and saved as a checkpoint in the work folder; the data (``canopy-pass``, its preset seed)
+is generated there too. Both are reused by later calls.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+
+from skyscan.format import Dataset
+from skyscan.frame import Frame
+from skyscan.registry import methods as registry
+from skyscan.taxonomy import DRONE_ID
+from ..generators.dataset import generate_dataset
+from ..generators.presets import resolve
+from ..metrics.tracking import evaluate_sequence, summarize
+from .track_protocol import SCORED, tracking_frame, train_detector
+
+#: The detector's training data: the ``paper`` preset with another seed than its own (2019).
+TRAIN_PRESET, TRAIN_SEED = "paper", 2020
+TRACKERS = {"rbnn-voxnet-kf": ("Kalman filter + correlation (the paper's)", "tab:blue"),
+            "rbnn-voxnet-corr": ("correlation filter only (the ablation)", "tab:orange")}
+#: Returns a drone needs to count as seen (RBNN's minimum cluster size).
+MIN_POINTS = 5
+
+
+def dataset(work: Path, preset: str, seed: int | None = None) -> Path:
+    """``work/<preset>-<seed>``, generated on first use."""
+    cfg, name = resolve(preset, seed=seed)
+    root = Path(work) / f"{preset}-{cfg.seed}"
+    if not (root / "dataset.yaml").is_file():
+        generate_dataset(cfg, root, preset=name, mode="overwrite" if root.exists() else "new")
+    return root
+
+
+def detector(work: Path) -> Path:
+    """The tracking protocol's detector checkpoint, trained on first use."""
+    path = Path(work) / f"detector-{TRAIN_PRESET}-{TRAIN_SEED}.pt"
+    if not path.is_file():
+        train_detector(dataset(work, TRAIN_PRESET, TRAIN_SEED), path, seed=0)
+    return path
+
+
+@dataclass(frozen=True)
+class TrackedPass:
+    """One canopy pass: its frames, and per tracker the scored tracks of every frame and the metrics."""
+
+    sequence_id: str
+    frames: list[Frame]
+    tracks: dict[str, list[tuple]]
+    metrics: dict[str, dict[str, float]]
+
+
+def track_canopy_pass(work: Path, sequence: int = 0) -> TrackedPass:
+    """Run both trackers online over sequence ``sequence`` of the ``canopy-pass`` preset."""
+    ds = Dataset(dataset(work, "canopy-pass"))
+    sid = ds.sequence_ids[sequence]
+    frames = list(ds.frames(sid))
+    ckpt = detector(work)
+    tracks, metrics = {}, {}
+    for name in TRACKERS:
+        method = registry.create(name, detector_checkpoint=str(ckpt)).fit([])
+        method.reset()
+        per_frame = [tuple(t for t in method.step(f).tracks if t.status in SCORED) for f in frames]
+        tracks[name] = per_frame
+        scores = evaluate_sequence([tracking_frame(f, ts, MIN_POINTS) for f, ts in zip(frames, per_frame)])
+        metrics[name] = summarize(scores)
+    return TrackedPass(sid, frames, tracks, metrics)
+
+
+def _world(frame: Frame, xyz: np.ndarray) -> np.ndarray:
+    pose = np.asarray(frame.sensor_pose, float)
+    return np.asarray(xyz, float).reshape(-1, 3) @ pose[:3, :3].T + pose[:3, 3]
+
+
+def plot_canopy_tracks(tp: TrackedPass) -> Figure:
+    """Fig. 4: every frame overlapped, side view along the drone's path and from above, with each
+    tracker's track box per frame (hollow when coasting) and the drone's true path."""
+    gt = np.vstack([_world(f, [o.center for o in f.objects if o.class_id == DRONE_ID][:1]) for f in tp.frames])
+    size = next(o.size for o in tp.frames[0].objects if o.class_id == DRONE_ID)
+    direction = gt[-1, :2] - gt[0, :2]
+    direction /= np.linalg.norm(direction)
+    along = lambda p: (p[:, :2] - gt[0, :2]) @ direction  # noqa: E731, m along the path
+    pts = np.vstack([_world(f, f.points.xyz) for f in tp.frames])
+    cls = np.concatenate([f.points.class_id for f in tp.frames])
+    fig = Figure(figsize=(11, 5.2), layout="constrained")
+    side, top = fig.subplots(1, 2)
+    for ax, proj in ((side, lambda p: np.c_[along(p), p[:, 2]]), (top, lambda p: p[:, :2])):
+        p = proj(pts)
+        ax.scatter(*p[cls != DRONE_ID].T, s=0.3, c="0.75", linewidths=0, rasterized=True)
+        ax.scatter(*p[cls == DRONE_ID].T, s=1.5, c="tab:red", linewidths=0, label="drone returns")
+        ax.plot(*proj(gt).T, ls="--", c="k", lw=0.8, label="true path")
+        for name, (label, color) in TRACKERS.items():
+            first = True
+            for ts in tp.tracks[name]:
+                for t in ts:
+                    c = proj(np.asarray(t.position, float)[None])[0]
+                    w, h = (size[0], size[2]) if ax is side else (size[0], size[1])
+                    ax.add_patch(Rectangle((c[0] - w / 2, c[1] - h / 2), w, h, lw=0.9, ec=color,
+                                           fc=color if t.status == "confirmed" else "none", alpha=0.55,
+                                           label=f"{label}: coverage {tp.metrics[name]['coverage']:.0%}"
+                                           if first else None))
+                    first = False
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+    margin = 3.0
+    side.set_xlim(along(gt).min() - margin, along(gt).max() + margin)
+    side.set_ylim(gt[:, 2].min() - margin, gt[:, 2].max() + margin)
+    top.set_xlim(gt[:, 0].min() - margin, gt[:, 0].max() + margin)
+    top.set_ylim(gt[:, 1].min() - margin, gt[:, 1].max() + margin)
+    side.set_xlabel("along the drone's path (m)")
+    side.set_ylabel("height (m)")
+    side.set_title("side view", fontsize=9)
+    top.set_xlabel("x (m)")
+    top.set_ylabel("y (m)")
+    top.set_title("from above", fontsize=9)
+    side.legend(fontsize=7, loc="lower left")
+    hidden = sum(o.num_points < MIN_POINTS for f in tp.frames for o in f.objects if o.class_id == DRONE_ID)
+    fig.suptitle(f"Fig. 4: {len(tp.frames)} frames of canopy-pass/{tp.sequence_id} overlapped "
+                 f"(drone hidden, < {MIN_POINTS} returns, in {hidden}); a box per frame per track, "
+                 "filled when measured, hollow when coasting", fontsize=9)
+    return fig
