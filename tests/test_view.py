@@ -206,3 +206,39 @@ def test_covariance_ellipsoid_axes_and_rotation(axes, yaw):
     Q = matrix_from_quat(quat)
     np.testing.assert_allclose(Q @ np.diag(np.square(half)) @ Q.T, cov, atol=1e-12)
     assert np.linalg.det(Q) == pytest.approx(1.0)
+
+
+@pytest.mark.slow
+def test_tiny_dataset_and_a_real_run_give_points_boxes_and_tracks_for_every_frame(tmp_path: Path):
+    """The acceptance check: ``skyscan run rbnn-voxnet-kf`` on ``tiny``, then ``view --run --save``."""
+    import json
+
+    from skyscan.generators.dataset import generate_dataset
+    from skyscan.generators.presets import resolve
+
+    cfg, preset = resolve("tiny")
+    root = tmp_path / "tiny"
+    generate_dataset(cfg, root, preset=preset, workers=1)
+    detector = {"grid": 16, "epochs": 1, "batch_size": 8, "threads": 1}
+    run = tmp_path / "run"
+    assert main(["run", "rbnn-voxnet-kf", "--dataset", str(root), "--out", str(run),
+                 "--param", f"detector={json.dumps(detector)}"]) == 0
+    out = tmp_path / "tiny.rrd"
+    assert main(["view", str(root), "--run", str(run), "--save", str(out), "--no-progress"]) == 0
+    verify(out)
+    ds = Dataset(root)
+    recs = read_rrd(out)
+    assert sorted(recs) == sorted(f"tiny/{sid}" for sid in ds.split("test"))
+    for rid, rec in recs.items():
+        frames = list(ds.frames(rid.split("/", 1)[1]))
+        times = [f.timestamp_ns for f in frames]
+        for entity in ("/world/lidar", "/world/lidar/points", "/world/lidar/labels", "/world/lidar/detections",
+                       "/world/tracks", "/world/tracks/trails", "/world/tracks/covariance"):
+            got = [int(np.datetime64(t, "ns").astype(np.int64)) for t in rec[entity]["sensor_time"]]
+            assert got == times, (rid, entity)
+        pts = rec["/world/lidar/points"]
+        for i, f in enumerate(frames):
+            for name in POINT_FIELDS:
+                np.testing.assert_array_equal(np.array(pts[f"skyscan.Point:{name}"][i]), getattr(f.points, name))
+            assert len(pts["skyscan.Point:cluster"][i]) == len(f.points)
+            assert rec["/world/lidar/labels"]["skyscan.ObjectLabel:track_id"][i] == [o.track_id for o in f.objects]
