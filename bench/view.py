@@ -12,6 +12,7 @@ under a temporary name and renamed when complete) and no window opens.
 from __future__ import annotations
 
 import argparse
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -185,6 +186,12 @@ def save_rrd(sources: list[Source], out: Path, dataset: str, show_progress: bool
     return frames
 
 
+def viewer_executable() -> str | None:
+    """The ``rerun`` viewer that ships with rerun-sdk: on PATH, or beside this Python (a venv)."""
+    beside = Path(sys.executable).with_name("rerun")
+    return shutil.which("rerun") or (str(beside) if beside.is_file() else None)
+
+
 def spawn_viewer(sources: list[Source], dataset: str, show_progress: bool | None = None) -> int:
     """Stream every source to a spawned Rerun viewer (one is started if none is listening)."""
     bar = progress(sum(s.frames for s in sources), f"view {dataset}", enabled=show_progress, unit="frame")
@@ -192,9 +199,14 @@ def spawn_viewer(sources: list[Source], dataset: str, show_progress: bool | None
     try:
         for source in sources:
             rec = _recording(dataset, source)
-            rec.spawn(default_blueprint=blueprint())
-            frames += log_sequence(rec, source, bar.update)
-            rec.flush()
+            try:
+                rr.spawn(executable_path=viewer_executable(), default_blueprint=blueprint(), recording=rec)
+                frames += log_sequence(rec, source, bar.update)
+                rec.flush()
+            except RuntimeError as e:  # no viewer, or it could not open a window (no display)
+                first = str(e).strip().splitlines()[0]
+                raise ViewError(f"the Rerun viewer failed ({first}); --save FILE.rrd writes a file "
+                                "instead") from None
     finally:
         bar.close()
     return frames
