@@ -77,6 +77,12 @@ def _cmd_perf(args: argparse.Namespace) -> int:
     return run_perf(args)
 
 
+def _cmd_protocol(args: argparse.Namespace) -> int:
+    from .protocol_cli import run_protocol_cli
+
+    return run_protocol_cli(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="skyscan", description="Drone detection and tracking in "
                                 "ground-based LiDAR: datasets, methods, metrics, benchmarks.")
@@ -144,6 +150,21 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("--run", type=Path)
     vw.add_argument("--save", type=Path)
     vw.set_defaults(func=_not_yet)
+
+    pr = sub.add_parser("protocol", parents=[common], help="detection protocols (paper, held-out, ablation) "
+                        "and the segmentation sweep")
+    pr.add_argument("which", choices=["paper", "held-out", "ablation", "segmentation"])
+    pr.add_argument("--dataset", required=True, type=Path)
+    pr.add_argument("--out", required=True, type=Path, help="results JSON")
+    pr.add_argument("--methods", default="rbnn-voxnet,rbnn-features,rbnn-pointnet",
+                    help="comma-separated registered methods (paper, held-out)")
+    pr.add_argument("--set", action="append", default=[], metavar="[METHOD:]KEY=VALUE",
+                    help="a method parameter (YAML value), for one method or all; repeatable")
+    pr.add_argument("--shuffles", type=int, default=10, help="random splits (paper, ablation)")
+    pr.add_argument("--repeats", type=int, default=3, help="training seeds (held-out)")
+    pr.add_argument("--seed", type=int, default=0)
+    pr.add_argument("--bootstrap", type=int, default=500, help="bootstrap resamples per split")
+    pr.set_defaults(func=_cmd_protocol)
 
     pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")
     pf.add_argument("what", choices=["generate", "segment", "pipeline", "io"])

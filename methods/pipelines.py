@@ -32,7 +32,9 @@ from skyscan.frame import Frame
 from skyscan.method import MethodBase
 from skyscan.results import Detections, FrameResult
 
+from .features import FeatureGBM, cluster_features
 from .ground import ground_mask
+from .pointnet import PointNetClassifier, point_sets
 from .rbnn import rbnn
 from .samples import ClusterBatch, ClusterLabels, label_clusters
 from .voxels import VoxelConfig, describe
@@ -108,9 +110,10 @@ class DetectionPipeline(MethodBase):
         return ClusterBatch.concat(batches), ClusterLabels(*(cat(k) for k in ("instance", "class_id",
                                                                               "purity", "is_drone")))
 
-    def fit_samples(self, batch: ClusterBatch, is_drone: np.ndarray) -> "DetectionPipeline":
-        """Train the classifier on given clusters (the protocols call this)."""
-        self.classifier_ = self._make_classifier().fit(self.describe(batch), np.asarray(is_drone).astype(int))
+    def fit_descriptors(self, X: np.ndarray, is_drone: np.ndarray) -> "DetectionPipeline":
+        """Train the classifier on descriptors from :meth:`describe` (the protocols call this, so
+        that one set of descriptors serves every split)."""
+        self.classifier_ = self._make_classifier().fit(X, np.asarray(is_drone).astype(int))
         return self
 
     def fit(self, frames: Iterable[Frame]) -> "DetectionPipeline":
@@ -118,7 +121,7 @@ class DetectionPipeline(MethodBase):
         if len(np.unique(labels.is_drone)) < 2:
             raise ClassifierError(f"{type(self).__name__}.fit: the training frames need clusters of both "
                                   f"classes; got {int(labels.is_drone.sum())} drone(s) in {len(batch)} clusters")
-        return self.fit_samples(batch, labels.is_drone)
+        return self.fit_descriptors(self.describe(batch), labels.is_drone)
 
     def reset(self) -> None:
         """Detection-only: nothing per sequence."""
@@ -212,3 +215,71 @@ class RbnnVoxNet(DetectionPipeline):
         det = cls(**params)
         det.classifier_ = VoxNetClassifier.load(Path(path))
         return det
+
+
+class RbnnFeatures(DetectionPipeline):
+    """RBNN + hand-crafted features + gradient boosting: the baseline a CNN must beat.
+
+    Parameters
+    ----------
+    radius, min_size, remove_ground, seed
+        See :class:`DetectionPipeline`.
+    max_iter, learning_rate, max_leaf_nodes, min_samples_leaf
+        :class:`~skyscan.methods.features.FeatureGBM`.
+    """
+
+    def __init__(self, radius: float = DEFAULT_RADIUS_M, min_size: int = DEFAULT_MIN_SIZE,
+                 remove_ground: bool = False, max_iter: int = 200, learning_rate: float = 0.1,
+                 max_leaf_nodes: int = 31, min_samples_leaf: int = 20, seed: int = 0):
+        self.radius = radius
+        self.min_size = min_size
+        self.remove_ground = remove_ground
+        self.max_iter = max_iter
+        self.learning_rate = learning_rate
+        self.max_leaf_nodes = max_leaf_nodes
+        self.min_samples_leaf = min_samples_leaf
+        self.seed = seed
+
+    def describe(self, batch: ClusterBatch) -> np.ndarray:
+        """Feature vectors float64 (M, F)."""
+        return cluster_features(batch)
+
+    def _make_classifier(self) -> FeatureGBM:
+        return FeatureGBM(self.max_iter, self.learning_rate, self.max_leaf_nodes, self.min_samples_leaf, self.seed)
+
+
+class RbnnPointNet(DetectionPipeline):
+    """RBNN + a small PointNet on each cluster's points.
+
+    Parameters
+    ----------
+    radius, min_size, remove_ground, seed, threads
+        See :class:`DetectionPipeline`.
+    points : int
+        Points per cluster fed to the network.
+    epochs, batch_size, lr, negatives_per_positive
+        :class:`~skyscan.methods.pointnet.PointNetClassifier`.
+    """
+
+    def __init__(self, radius: float = DEFAULT_RADIUS_M, min_size: int = DEFAULT_MIN_SIZE,
+                 remove_ground: bool = False, points: int = 128, epochs: int = 30, batch_size: int = 32,
+                 lr: float = 1e-3, negatives_per_positive: float = 3.0, seed: int = 0, threads: int = 2):
+        self.radius = radius
+        self.min_size = min_size
+        self.remove_ground = remove_ground
+        self.points = points
+        self.epochs = epochs
+        self.batch_size = batch_size
+        self.lr = lr
+        self.negatives_per_positive = negatives_per_positive
+        self.seed = seed
+        self.threads = threads
+
+    def describe(self, batch: ClusterBatch) -> np.ndarray:
+        """Point sets float32 (M, points, 5)."""
+        return point_sets(batch, self.points, self.seed)
+
+    def _make_classifier(self) -> PointNetClassifier:
+        return PointNetClassifier(epochs=self.epochs, batch_size=self.batch_size, lr=self.lr,
+                                  negatives_per_positive=self.negatives_per_positive, seed=self.seed,
+                                  threads=self.threads)

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.ndimage import gaussian_filter
 
 from skyscan.errors import SkyscanError
 
@@ -96,8 +95,9 @@ def rasterise(points: np.ndarray, origin: np.ndarray, voxel_m: float | np.ndarra
     inside = ((ijk >= 0) & (ijk < dims)).all(axis=1)
     ijk, own = ijk[inside], owner[inside]
     flat = ((own * dims[0] + ijk[:, 0]) * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
-    occ = np.bincount(flat, minlength=count * int(dims.prod())) > 0
-    return occ.reshape(count, *shape).astype(np.float32)
+    occ = np.zeros(count * int(dims.prod()), np.float32)
+    occ[flat] = 1.0
+    return occ.reshape(count, *shape)
 
 
 def sigma_voxels(ranges: np.ndarray, voxel_m: np.ndarray | float, sigma0_m: float, sigma_per_m: float) -> np.ndarray:
@@ -105,14 +105,31 @@ def sigma_voxels(ranges: np.ndarray, voxel_m: np.ndarray | float, sigma0_m: floa
     return (sigma0_m + sigma_per_m * np.asarray(ranges, np.float64)) / np.asarray(voxel_m, np.float64)
 
 
+def gaussian_matrix(n: int, sigma: float, truncate: float = 3.0) -> np.ndarray:
+    """The (n, n) matrix that blurs a length-n signal with a normalised Gaussian of ``sigma``
+    samples, truncated at ``truncate`` σ and zero outside (SciPy's ``gaussian_filter1d`` with
+    ``mode="constant"``), float32."""
+    radius = int(truncate * sigma + 0.5)
+    x = np.arange(-radius, radius + 1)
+    w = np.exp(-0.5 * (x / sigma) ** 2)
+    w /= w.sum()
+    d = np.arange(n)[None, :] - np.arange(n)[:, None]  # column - row
+    k = np.zeros((n, n))
+    band = np.abs(d) <= radius
+    k[band] = w[d[band] + radius]
+    return k.astype(np.float32)
+
+
 def smooth(grids: np.ndarray, sigma_vox: np.ndarray, step: float = 0.05) -> np.ndarray:
     """Blur each grid with its own isotropic Gaussian (σ in voxels, 0 = unchanged), in place.
 
-    Grids whose σ round to the same multiple of ``step`` voxels are filtered in one SciPy call.
+    Separable: one banded-matrix product per axis (BLAS), for all grids whose σ round to the same
+    multiple of ``step`` voxels at once; equal to SciPy's ``gaussian_filter`` with
+    ``mode="constant", truncate=3`` (the tests use it as the oracle).
 
     Parameters
     ----------
-    grids : float32 (M, nx, ny, nz)
+    grids : float32 (M, nx, ny, nz), cubic (nx = ny = nz)
     sigma_vox : float (M,)
     step : float
         σ quantum, voxels.
@@ -121,15 +138,20 @@ def smooth(grids: np.ndarray, sigma_vox: np.ndarray, step: float = 0.05) -> np.n
     -------
     ``grids``, blurred; each grid's peak is rescaled to 1 so that the occupancy scale stays.
     """
+    n = grids.shape[1]
+    if grids.shape[1:] != (n, n, n):
+        raise DescriptorError(f"smooth needs cubic grids, got {grids.shape[1:]}")
     q = np.round(np.asarray(sigma_vox, np.float64) / step).astype(np.int64)
     for level in np.unique(q):
         if level <= 0:
             continue
         idx = np.flatnonzero(q == level)
-        s = level * step
-        grids[idx] = gaussian_filter(grids[idx], sigma=(0, s, s, s), mode="constant", truncate=3.0)
-        peak = grids[idx].reshape(len(idx), -1).max(axis=1)
-        grids[idx] /= np.where(peak > 0, peak, 1.0)[:, None, None, None]
+        kt = gaussian_matrix(n, level * step).T  # symmetric, but say what multiplies what
+        g = grids[idx]
+        for _ in range(3):  # blur the last axis with one large GEMM, then rotate the axes (z, y, x)
+            g = np.ascontiguousarray((g.reshape(-1, n) @ kt).reshape(g.shape).transpose(0, 3, 1, 2))
+        peak = g.reshape(len(idx), -1).max(axis=1)
+        grids[idx] = g / np.where(peak > 0, peak, 1.0)[:, None, None, None]
     return grids
 
 

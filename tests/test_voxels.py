@@ -76,3 +76,14 @@ def test_empty_batches_empty_clusters_huge_cluster_and_bad_config():
             VoxelConfig(**bad)
     with pytest.raises(DescriptorError, match="owner"):
         describe(np.zeros((3, 3)), np.zeros(2, int), 1, np.array([1.0]))
+
+
+def test_smooth_equals_scipy_gaussian_filter():
+    from scipy.ndimage import gaussian_filter
+
+    rng = np.random.default_rng(4)
+    grids = (rng.random((3, 12, 12, 12)) > 0.9).astype(np.float32)
+    for i, s in enumerate([0.7, 1.3, 2.05]):
+        want = gaussian_filter(grids[i].astype(np.float64), s, mode="constant", truncate=3.0)
+        got = smooth(grids[i:i + 1].copy(), np.array([s]))[0]
+        np.testing.assert_allclose(got, want / want.max(), rtol=1e-5, atol=1e-6)

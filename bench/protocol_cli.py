@@ -1,0 +1,41 @@
+"""The ``skyscan protocol`` command: argument parsing and printing around :mod:`.protocol`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import yaml
+
+from .protocol import ProtocolError, run
+from .segsweep import run_sweep
+
+
+def parse_sets(items: list[str], methods: list[str]) -> dict[str, dict]:
+    """``[METHOD:]KEY=VALUE`` items -> per-method parameter dicts (values parsed as YAML)."""
+    out: dict[str, dict] = {m: {} for m in methods}
+    for item in items:
+        target, _, assign = item.rpartition(":") if ":" in item.split("=", 1)[0] else ("", "", item)
+        key, eq, value = assign.partition("=")
+        if not eq or not key:
+            raise ProtocolError(f"--set {item!r}: expected [METHOD:]KEY=VALUE")
+        for m in ([target] if target else methods):
+            if m not in out:
+                raise ProtocolError(f"--set {item!r}: method {m!r} is not among {', '.join(methods)}")
+            out[m][key] = yaml.safe_load(value)
+    return out
+
+
+def run_protocol_cli(args: argparse.Namespace) -> int:
+    log = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
+    names = [m for m in args.methods.split(",") if m]
+    if args.which == "segmentation":
+        run_sweep(args.dataset, args.out, log=log)
+    else:
+        if args.which == "ablation":
+            names = ["rbnn-voxnet"]
+        params = parse_sets(args.set, names)
+        run(args.which, args.dataset, args.out, names, params, shuffles=args.shuffles, repeats=args.repeats,
+            seed=args.seed, boot=args.bootstrap, log=log)
+    print(f"wrote {args.out}")
+    return 0
