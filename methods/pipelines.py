@@ -165,8 +165,8 @@ class RbnnVoxNet(DetectionPipeline):
 
     def __init__(self, radius: float = DEFAULT_RADIUS_M, min_size: int = DEFAULT_MIN_SIZE,
                  remove_ground: bool = False, grid: int = 32, voxel_m: float = 0.15, scaling: str = "metric",
-                 sigma0_m: float = 0.0, sigma_per_m: float = 0.004, frame: str = "sensor", epochs: int = 8,
-                 batch_size: int = 32, lr: float = 1e-3, negatives_per_positive: float = 3.0, seed: int = 0,
+                 sigma0_m: float = 0.0, sigma_per_m: float = 0.004, frame: str = "sensor", epochs: int = 3,
+                 batch_size: int = 32, lr: float = 1e-3, negatives_per_positive: float = 2.0, seed: int = 0,
                  threads: int = 2):
         self.radius = radius
         self.min_size = min_size
@@ -262,7 +262,7 @@ class RbnnPointNet(DetectionPipeline):
     """
 
     def __init__(self, radius: float = DEFAULT_RADIUS_M, min_size: int = DEFAULT_MIN_SIZE,
-                 remove_ground: bool = False, points: int = 128, epochs: int = 30, batch_size: int = 32,
+                 remove_ground: bool = False, points: int = 128, epochs: int = 10, batch_size: int = 32,
                  lr: float = 1e-3, negatives_per_positive: float = 3.0, seed: int = 0, threads: int = 2):
         self.radius = radius
         self.min_size = min_size

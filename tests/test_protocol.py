@@ -1,0 +1,71 @@
+"""The protocol runner end to end on a tiny hand-made dataset (features baseline: fast)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from skyscan.bench.cli import main
+from skyscan.bench.protocol import ProtocolError, _draws, run
+from skyscan.bench.protocol_cli import parse_sets
+from skyscan.format import DatasetWriter, SequenceWriter
+
+from conftest import make_info
+from test_voxnet_pipeline import _scene
+
+
+@pytest.fixture(scope="module")
+def plates(tmp_path_factory):
+    """40 one-frame sequences of a plate (drone) and a column (tree); 30 train, 10 test."""
+    root = tmp_path_factory.mktemp("plates") / "ds"
+    w = DatasetWriter(root, config_sha256="0" * 64)
+    ids = []
+    rng = np.random.default_rng(0)
+    for k in range(40):
+        sid = f"s{k:03d}"
+        with SequenceWriter(w.sequence_path(sid), make_info(sid), "handmade: true\n",
+                            box_lifetime_ns=150_000_000) as sw:
+            sw.write(_scene(rng))
+        w.add(sw.record)
+        ids.append(sid)
+    w.finish(name="plates", dataset_version="1", seed=7, preset="handmade", config={"groups": []},
+             order=ids, splits={"train": ids[:30], "test": ids[30:]})
+    return root
+
+
+def test_draws_scale_to_the_pool_and_do_not_overlap():
+    (tr, te), = _draws(370, 1, 0)
+    assert (len(tr), len(te)) == (270, 100) and not set(tr) & set(te)
+    (tr, te), = _draws(10_000, 1, 0)
+    assert (len(tr), len(te)) == (2700, 1000)
+
+
+def test_paper_and_held_out_protocols(plates, tmp_path):
+    params = {"rbnn-features": {"radius": 0.5, "min_size": 3, "max_iter": 20, "min_samples_leaf": 3}}
+    res = run("paper", plates, tmp_path / "p.json", ["rbnn-features"], params, shuffles=3, boot=20, log=lambda m: None)
+    m = res["methods"]["rbnn-features"]
+    assert (m["samples"], m["drones"]) == (80, 40)
+    assert len(m["splits"]) == 3 and all(s["n"] == 21 for s in m["splits"])  # 80/3700 of 1000
+    assert m["summary"]["roc_auc"]["mean"] == 1.0  # plates and columns are trivially apart
+    assert json.loads((tmp_path / "p.json").read_text())["meta"]["dataset_name"] == "plates"
+    res = run("held-out", plates, tmp_path / "h.json", ["rbnn-features"], params, repeats=2, boot=10,
+              log=lambda m: None)
+    h = res["methods"]["rbnn-features"]["splits"]
+    assert len(h) == 2 and h[0]["n"] == 20 and h[0]["train_samples"] == 60
+
+
+def test_cli_protocol_and_bad_parameters(plates, tmp_path, capsys):
+    out = tmp_path / "c.json"
+    rc = main(["protocol", "paper", "--dataset", str(plates), "--out", str(out), "--methods", "rbnn-features",
+               "--shuffles", "1", "--bootstrap", "5", "--set", "radius=0.5", "--set", "rbnn-features:max_iter=10",
+               "--set", "min_samples_leaf=3"])
+    assert rc == 0 and json.loads(out.read_text())["methods"]["rbnn-features"]["params"]["max_iter"] == 10
+    rc = main(["protocol", "paper", "--dataset", str(plates), "--out", str(out), "--methods", "rbnn-features",
+               "--set", "no_such_param=1"])
+    assert rc == 1 and "no_such_param" in capsys.readouterr().err
+    with pytest.raises(ProtocolError, match="METHOD"):
+        parse_sets(["radius"], ["rbnn-voxnet"])
+    assert parse_sets(["rbnn-voxnet:sigma_per_m=0", "seed=3"], ["rbnn-voxnet", "rbnn-features"]) == {
+        "rbnn-voxnet": {"sigma_per_m": 0, "seed": 3}, "rbnn-features": {"seed": 3}}
