@@ -6,12 +6,19 @@
 ``io``
     Frames and MB per second reading a dataset through skyscan against raw ``mcap`` iteration of
     the same files, plus file size per frame.
+``segment``
+    RBNN against scikit-learn's ``DBSCAN(eps=r, min_samples=1)`` on the same frames, interleaved
+    frame by frame, one thread each, partitions checked identical: ``paper`` frames and full
+    HDL-64E frames with ground (at 5 Hz, 0.0864° steps: > 100 k points).
+``pipeline``
+    Voxel descriptors + VoxNet inference in clusters per second, batched and one cluster at a time.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -154,6 +161,97 @@ def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
     return out
 
 
+def _segment_frames(preset: str, ground: bool, count: int, seed: int) -> list:
+    import dataclasses
+
+    from ..generators.presets import resolve
+    from ..generators.sequence import generate_frames
+
+    group = resolve(preset)[0].groups[0]
+    if ground:
+        group = dataclasses.replace(group, scene=dataclasses.replace(group.scene, ground=True),
+                                    sensor=dataclasses.replace(group.sensor, rotation_hz=5.0))
+    seeds = np.random.SeedSequence(seed).spawn(count)
+    return [next(generate_frames(group, s)).points.xyz for s in seeds]
+
+
+def perf_segment(scans: int = 20, repeat: int = 3, radius: float | None = None, min_size: int | None = None,
+                 preset: str = "paper") -> dict:
+    """RBNN vs DBSCAN, interleaved per frame, one thread each; min / median / max of the ratio."""
+    from sklearn.cluster import DBSCAN
+    from threadpoolctl import threadpool_limits
+
+    from ..methods.pipelines import DEFAULT_MIN_SIZE, DEFAULT_RADIUS_M
+    from ..methods.rbnn import rbnn, relabel
+
+    r = DEFAULT_RADIUS_M if radius is None else radius
+    k = DEFAULT_MIN_SIZE if min_size is None else min_size
+    out: dict = {"radius_m": r, "min_size": k, "repeat": repeat}
+    for name, ground, n in (("paper", False, scans), ("hdl64e_ground_5hz", True, max(2, scans // 4))):
+        frames = _segment_frames(preset, ground, n, seed=2024)
+        t_ours, t_ref, identical = [], [], True
+        with threadpool_limits(1):
+            for xyz in frames:
+                best_ours = best_ref = np.inf
+                for _ in range(repeat):  # interleaved: ours, then the reference, same frame
+                    t0 = time.perf_counter()
+                    ours = rbnn(xyz, r, k)
+                    t1 = time.perf_counter()
+                    ref = DBSCAN(eps=r, min_samples=1).fit(xyz).labels_
+                    t2 = time.perf_counter()
+                    best_ours, best_ref = min(best_ours, t1 - t0), min(best_ref, t2 - t1)
+                identical &= bool(np.array_equal(ours, relabel(ref, k)))
+                t_ours.append(best_ours)
+                t_ref.append(best_ref)
+        ratio = np.array(t_ref) / np.array(t_ours)
+        pts = np.array([len(x) for x in frames])
+        out[name] = {"frames": n, "points_median": int(np.median(pts)), "points_max": int(pts.max()),
+                     "rbnn_ms_median": 1e3 * float(np.median(t_ours)), "dbscan_ms_median": 1e3 * float(np.median(t_ref)),
+                     "ratio_min": float(ratio.min()), "ratio_median": float(np.median(ratio)),
+                     "ratio_max": float(ratio.max()), "identical_partitions": identical}
+    out["load_average"] = list(os.getloadavg())
+    return out
+
+
+def perf_pipeline(scans: int = 50, repeat: int = 3, preset: str = "paper") -> dict:
+    """Descriptor + VoxNet inference, clusters per second: batched (all clusters of the scans at
+    once) and one cluster at a time. The weights are untrained: the cost does not depend on them."""
+    import torch
+
+    from ..methods.pipelines import RbnnVoxNet
+    from ..methods.rbnn import rbnn
+    from ..methods.samples import ClusterBatch
+    from ..methods.voxnet import VoxNet, VoxNetClassifier
+
+    det = RbnnVoxNet()
+    batches = []
+    for xyz in _segment_frames(preset, False, scans, seed=2025):
+        batches.append(ClusterBatch.from_labels(xyz, rbnn(xyz, det.radius, det.min_size)))
+    batch = ClusterBatch.concat(batches)
+    clf = VoxNetClassifier(threads=det.threads)
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(0)
+        clf.net_, clf.size_ = VoxNet(det.grid).eval(), det.grid
+    det.classifier_ = clf
+
+    def batched():
+        return det.classify(det.describe(batch))
+
+    singles = [batch.subset(np.array([i])) for i in range(len(batch))]
+
+    def single():
+        for b in singles:
+            det.classify(det.describe(b))
+
+    t_desc = _best(lambda: det.describe(batch), repeat)
+    t_batch = _best(batched, repeat)
+    t_single = _best(single, max(1, repeat - 2))
+    m = len(batch)
+    return {"clusters": m, "threads": det.threads, "describe_clusters_per_s": m / t_desc,
+            "batched_clusters_per_s": m / t_batch, "single_clusters_per_s": m / t_single,
+            "single_ms_per_cluster": 1e3 * t_single / m, "load_average": list(os.getloadavg())}
+
+
 def _print(title: str, rows: dict) -> None:
     print(title)
     for k, v in rows.items():
@@ -168,9 +266,14 @@ def run_perf(args: argparse.Namespace) -> int:
     elif args.what == "io":
         res = perf_io(args.dataset, repeat=args.repeat)
         _print("perf io (ratio = skyscan rate / raw mcap rate, target >= 0.8)", res)
+    elif args.what == "segment":
+        res = perf_segment(scans=args.scans or 20, repeat=args.repeat)
+        _print("perf segment (one thread each, interleaved; ratio = DBSCAN time / RBNN time, target >= 20)", res)
+    elif args.what == "pipeline":
+        res = perf_pipeline(scans=args.scans or 50, repeat=args.repeat)
+        _print("perf pipeline (voxel descriptors + VoxNet inference on CPU)", res)
     else:
-        raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet: it lands with the "
-                                "methods issue")
+        raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet")
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2))
     return 0

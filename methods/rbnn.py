@@ -36,12 +36,11 @@ class SegmentationError(SkyscanError):
 
 
 def _offset_rounds() -> list[np.ndarray]:
-    """Half of the 5³ - 1 neighbour offsets, grouped by their squared cell distance, nearest first."""
+    """Half of the 5³ - 1 neighbour offsets in three rounds, nearest first: the faces (squared cell
+    distance 1), edges and corners (2, 3), then the rest; each round is one vectorised pass."""
     offsets = [o for o in itertools.product(range(-2, 3), repeat=3) if o > (0, 0, 0)]
-    by_dist: dict[int, list[tuple[int, int, int]]] = {}
-    for o in offsets:
-        by_dist.setdefault(sum(v * v for v in o), []).append(o)
-    return [np.array(by_dist[d], np.int64) for d in sorted(by_dist)]
+    d2 = lambda o: sum(v * v for v in o)  # noqa: E731
+    return [np.array([o for o in offsets if lo <= d2(o) <= hi], np.int64) for lo, hi in ((1, 1), (2, 3), (4, 12))]
 
 
 _ROUNDS = _offset_rounds()
@@ -143,24 +142,19 @@ def rbnn(xyz: np.ndarray, radius: float, min_size: int = 1) -> np.ndarray:
     comp = np.arange(m)
     r2 = radius * radius
     for offsets in _ROUNDS:
-        cand_a, cand_b, cand_o = [], [], []
-        for o in offsets:
-            nkey = keys + (o[0] + dims[0] * (o[1] + dims[1] * o[2]))
-            pos = np.searchsorted(keys, nkey)
-            pos[pos == m] = 0
-            ok = keys[pos] == nkey
-            # a wrapped key (cell near a grid edge) cannot match thanks to the 2-cell padding
-            a = np.flatnonzero(ok)
-            b = pos[ok]
-            keep = comp[a] != comp[b]
-            cand_a.append(a[keep])
-            cand_b.append(b[keep])
-            cand_o.append(np.broadcast_to(o.astype(np.float64), (int(keep.sum()), 3)))
-        a = np.concatenate(cand_a)
-        b = np.concatenate(cand_b)
+        # every (cell, offset) of the round at once: the neighbour cell's key, looked up in the sorted keys
+        step_key = offsets[:, 0] + dims[0] * (offsets[:, 1] + dims[1] * offsets[:, 2])
+        nkey = (keys[:, None] + step_key[None, :]).ravel()
+        pos = np.searchsorted(keys, nkey)
+        pos[pos == m] = 0
+        # a wrapped key (cell near a grid edge) cannot match thanks to the 2-cell padding
+        hit = np.flatnonzero(keys[pos] == nkey)
+        a, b, o = hit // len(offsets), pos[hit], hit % len(offsets)
+        keep = comp[a] != comp[b]
+        a, b, o = a[keep], b[keep], o[keep]
         if len(a) == 0:
             continue
-        close = _extremes_close(sorted_pts, start, count, a, b, np.concatenate(cand_o), r2)
+        close = _extremes_close(sorted_pts, start, count, a, b, offsets[o].astype(np.float64), r2)
         rest = np.flatnonzero(~close)
         close[rest] = _close_pairs(sorted_pts, start, count, a[rest], b[rest], r2)
         parent_a.append(a[close])
