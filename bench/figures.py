@@ -68,6 +68,12 @@ def _canopy(work: Path) -> Figure:
     return plot_canopy_tracks(track_canopy_pass(work))
 
 
+def _roc(work: Path) -> Figure:
+    from .figures_detection import plot_roc, roc_data
+
+    return plot_roc(roc_data(work))
+
+
 FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("fig1-segmented-scene", "a paper scene segmented by RBNN (paper Fig. 1)",
                ("skyscan.methods.rbnn",), _segmented),
@@ -76,6 +82,8 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("fig4-canopy-tracks", "a canopy pass tracked by the Kalman tracker and by the "
                "correlation filter alone (paper Fig. 4)",
                ("skyscan.methods.track_pipelines", "skyscan.metrics.tracking"), _canopy),
+    FigureSpec("roc", "ROC of the paper's detector and the features baseline on held-out scenes",
+               ("skyscan.metrics.detection", "skyscan.methods.pipelines"), _roc),
     FigureSpec("drone-points-vs-range", "drone returns against range, per sensor model", (), _range),
     FigureSpec("drone-visibility-vs-tilt", "share of drones seen against the mount's tilt", (), _tilt),
 )

@@ -1,9 +1,7 @@
-"""Figures that need a trained detector: the canopy pass tracked two ways (the paper's Fig. 4).
+"""The canopy pass tracked two ways (the paper's Fig. 4).
 
-The detector is trained the way the tracking protocol trains it (:mod:`.track_protocol`): once, on
-the ``train`` split of a ``paper`` dataset of another seed than the preset's, with world-frame voxel
-grids, and saved as a checkpoint in the work folder; the data (``canopy-pass``, its preset seed)
-is generated there too. Both are reused by later calls.
+The ``canopy-pass`` dataset (its preset seed) and the tracking protocol's detector are made once in
+the work folder (:mod:`.figures_detection`); both trackers load that detector.
 """
 
 from __future__ import annotations
@@ -19,34 +17,14 @@ from skyscan.format import Dataset
 from skyscan.frame import Frame
 from skyscan.registry import methods as registry
 from skyscan.taxonomy import DRONE_ID
-from ..generators.dataset import generate_dataset
-from ..generators.presets import resolve
 from ..metrics.tracking import evaluate_sequence, summarize
-from .track_protocol import SCORED, tracking_frame, train_detector
+from .figures_detection import dataset, detector
+from .track_protocol import SCORED, tracking_frame
 
-#: The detector's training data: the ``paper`` preset with another seed than its own (2019).
-TRAIN_PRESET, TRAIN_SEED = "paper", 2020
 TRACKERS = {"rbnn-voxnet-kf": ("Kalman filter + correlation (the paper's)", "tab:blue"),
             "rbnn-voxnet-corr": ("correlation filter only (the ablation)", "tab:orange")}
 #: Returns a drone needs to count as seen (RBNN's minimum cluster size).
 MIN_POINTS = 5
-
-
-def dataset(work: Path, preset: str, seed: int | None = None) -> Path:
-    """``work/<preset>-<seed>``, generated on first use."""
-    cfg, name = resolve(preset, seed=seed)
-    root = Path(work) / f"{preset}-{cfg.seed}"
-    if not (root / "dataset.yaml").is_file():
-        generate_dataset(cfg, root, preset=name, mode="overwrite" if root.exists() else "new")
-    return root
-
-
-def detector(work: Path) -> Path:
-    """The tracking protocol's detector checkpoint, trained on first use."""
-    path = Path(work) / f"detector-{TRAIN_PRESET}-{TRAIN_SEED}.pt"
-    if not path.is_file():
-        train_detector(dataset(work, TRAIN_PRESET, TRAIN_SEED), path, seed=0)
-    return path
 
 
 @dataclass(frozen=True)
