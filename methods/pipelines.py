@@ -262,7 +262,7 @@ class RbnnPointNet(DetectionPipeline):
     """
 
     def __init__(self, radius: float = DEFAULT_RADIUS_M, min_size: int = DEFAULT_MIN_SIZE,
-                 remove_ground: bool = False, points: int = 128, epochs: int = 10, batch_size: int = 32,
+                 remove_ground: bool = False, points: int = 128, epochs: int = 5, batch_size: int = 64,
                  lr: float = 1e-3, negatives_per_positive: float = 3.0, seed: int = 0, threads: int = 2):
         self.radius = radius
         self.min_size = min_size
