@@ -60,20 +60,24 @@ def _world(frame: Frame, xyz: np.ndarray) -> np.ndarray:
 
 
 def plot_canopy_tracks(tp: TrackedPass) -> Figure:
-    """Fig. 4: every frame overlapped, side view along the drone's path and from above, with each
-    tracker's track box per frame (hollow when coasting) and the drone's true path."""
+    """Fig. 4: every frame overlapped, from above and from the side, both along the drone's path,
+    with each tracker's track box per frame (hollow when coasting) and the drone's true path."""
     gt = np.vstack([_world(f, [o.center for o in f.objects if o.class_id == DRONE_ID][:1]) for f in tp.frames])
     size = next(o.size for o in tp.frames[0].objects if o.class_id == DRONE_ID)
-    direction = gt[-1, :2] - gt[0, :2]
-    direction /= np.linalg.norm(direction)
-    along = lambda p: (p[:, :2] - gt[0, :2]) @ direction  # noqa: E731, m along the path
+    u = gt[-1, :2] - gt[0, :2]
+    u /= np.linalg.norm(u)
+    v = np.array([-u[1], u[0]])
+    along = lambda p: (p[:, :2] - gt[0, :2]) @ u  # noqa: E731, m along the path
+    across = lambda p: (p[:, :2] - gt[0, :2]) @ v  # noqa: E731, m to its left
     pts = np.vstack([_world(f, f.points.xyz) for f in tp.frames])
     cls = np.concatenate([f.points.class_id for f in tp.frames])
-    fig = Figure(figsize=(11, 5.2), layout="constrained")
-    side, top = fig.subplots(1, 2)
-    for ax, proj in ((side, lambda p: np.c_[along(p), p[:, 2]]), (top, lambda p: p[:, :2])):
+    fig = Figure(figsize=(10, 6.2), layout="constrained")
+    top, side = fig.subplots(2, 1, sharex=True)
+    views = ((top, lambda p: np.c_[along(p), across(p)], (size[0], size[1]), "across the path (m)"),
+             (side, lambda p: np.c_[along(p), p[:, 2]], (size[0], size[2]), "height (m)"))
+    for ax, proj, (w, h), ylabel in views:
         p = proj(pts)
-        ax.scatter(*p[cls != DRONE_ID].T, s=0.3, c="0.75", linewidths=0, rasterized=True)
+        ax.scatter(*p[cls != DRONE_ID].T, s=0.3, c="0.72", linewidths=0, rasterized=True, label="other returns")
         ax.scatter(*p[cls == DRONE_ID].T, s=1.5, c="tab:red", linewidths=0, label="drone returns")
         ax.plot(*proj(gt).T, ls="--", c="k", lw=0.8, label="true path")
         for name, (label, color) in TRACKERS.items():
@@ -81,28 +85,25 @@ def plot_canopy_tracks(tp: TrackedPass) -> Figure:
             for ts in tp.tracks[name]:
                 for t in ts:
                     c = proj(np.asarray(t.position, float)[None])[0]
-                    w, h = (size[0], size[2]) if ax is side else (size[0], size[1])
                     ax.add_patch(Rectangle((c[0] - w / 2, c[1] - h / 2), w, h, lw=0.9, ec=color,
                                            fc=color if t.status == "confirmed" else "none", alpha=0.55,
                                            label=f"{label}: coverage {tp.metrics[name]['coverage']:.0%}"
                                            if first else None))
                     first = False
         ax.set_aspect("equal")
+        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-    margin = 3.0
-    side.set_xlim(along(gt).min() - margin, along(gt).max() + margin)
+    margin = 2.5
+    top.set_xlim(along(gt).min() - margin, along(gt).max() + margin)
+    top.set_ylim(across(gt).min() - margin, across(gt).max() + margin)
     side.set_ylim(gt[:, 2].min() - margin, gt[:, 2].max() + margin)
-    top.set_xlim(gt[:, 0].min() - margin, gt[:, 0].max() + margin)
-    top.set_ylim(gt[:, 1].min() - margin, gt[:, 1].max() + margin)
     side.set_xlabel("along the drone's path (m)")
-    side.set_ylabel("height (m)")
-    side.set_title("side view", fontsize=9)
-    top.set_xlabel("x (m)")
-    top.set_ylabel("y (m)")
     top.set_title("from above", fontsize=9)
-    side.legend(fontsize=7, loc="lower left")
+    side.set_title("from the side", fontsize=9)
+    top.legend(fontsize=7, loc="upper right", ncols=2)
     hidden = sum(o.num_points < MIN_POINTS for f in tp.frames for o in f.objects if o.class_id == DRONE_ID)
-    fig.suptitle(f"Fig. 4: {len(tp.frames)} frames of canopy-pass/{tp.sequence_id} overlapped "
-                 f"(drone hidden, < {MIN_POINTS} returns, in {hidden}); a box per frame per track, "
-                 "filled when measured, hollow when coasting", fontsize=9)
+    fig.suptitle(f"Fig. 4: the {len(tp.frames)} frames of canopy-pass/{tp.sequence_id} overlapped (the drone "
+                 f"has < {MIN_POINTS} returns in {hidden} of them)\none box per frame per track, filled when "
+                 "measured, hollow when coasting; coverage of the drone's time by confirmed or coasting "
+                 "tracks", fontsize=9)
     return fig
