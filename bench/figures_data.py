@@ -48,8 +48,8 @@ def plot_range(data: dict[str, dict]) -> Figure:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("drone returns per sweep (mean)")
     axes[-1].legend(title="sensor", fontsize=8)
-    fig.suptitle("Drone returns against range, drone level with the sensor 3 m up, random azimuth and "
-                 "yaw (dashed: 5 points; none drawn at 0.05)", fontsize=10)
+    fig.suptitle("Drone returns against range: a drone level with the sensor 3 m up, random azimuth and "
+                 "yaw\n(dashed: 5 points, RBNN's minimum; no returns drawn at 0.05)", fontsize=10)
     return fig
 
 
