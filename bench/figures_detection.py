@@ -9,6 +9,7 @@ hand-crafted-features baseline ``rbnn-features`` trained on the same split.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from ..generators.dataset import generate_dataset
 from ..generators.presets import resolve
 from ..methods.pipelines import RbnnFeatures, RbnnVoxNet
 from ..metrics.detection import scores as detection_scores
+from .progress import progress
 from .track_protocol import train_detector
 
 #: The detector's training data: the ``paper`` preset with another seed than its own (2019).
@@ -31,7 +33,17 @@ def dataset(work: Path, preset: str, seed: int | None = None) -> Path:
     cfg, name = resolve(preset, seed=seed)
     root = Path(work) / f"{preset}-{cfg.seed}"
     if not (root / "dataset.yaml").is_file():
-        generate_dataset(cfg, root, preset=name, mode="overwrite" if root.exists() else "new")
+        bar = progress(sum(g.count for g in cfg.groups), f"generate {preset} (seed {cfg.seed})")
+
+        def on_progress(done: int, total: int) -> None:
+            bar.n = done
+            bar.refresh()
+
+        try:
+            generate_dataset(cfg, root, preset=name, mode="resume" if root.exists() else "new",
+                             on_progress=on_progress)
+        finally:
+            bar.close()
     return root
 
 
@@ -39,7 +51,10 @@ def detector(work: Path) -> Path:
     """The tracking protocol's detector checkpoint, trained on first use."""
     path = Path(work) / f"detector-{TRAIN_PRESET}-{TRAIN_SEED}.pt"
     if not path.is_file():
-        train_detector(dataset(work, TRAIN_PRESET, TRAIN_SEED), path, seed=0)
+        data = dataset(work, TRAIN_PRESET, TRAIN_SEED)
+        print(f"figures: training the tracking protocol's detector on {data} -> {path} (once)",
+              file=sys.stderr)
+        train_detector(data, path, seed=0)
     return path
 
 
