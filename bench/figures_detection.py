@@ -12,7 +12,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
 from matplotlib.figure import Figure
 from sklearn.metrics import roc_curve
 
