@@ -69,10 +69,22 @@ def _cmd_figures(args: argparse.Namespace) -> int:
     return run_figures(args)
 
 
+def _cmd_track(args: argparse.Namespace) -> int:
+    from .track_protocol import run_track
+
+    return run_track(args)
+
+
 def _cmd_perf(args: argparse.Namespace) -> int:
     from .perf import run_perf
 
     return run_perf(args)
+
+
+def _cmd_protocol(args: argparse.Namespace) -> int:
+    from .protocol_cli import run_protocol_cli
+
+    return run_protocol_cli(args)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -132,12 +144,43 @@ def build_parser() -> argparse.ArgumentParser:
     fg = sub.add_parser("figures", parents=[common], help="regenerate the README's figures (PNG)")
     fg.add_argument("--out", type=Path, default=Path("docs/figures"), help="folder for the PNGs")
     fg.add_argument("--only", nargs="*", metavar="NAME", help="only these figures (default: all)")
+    fg.add_argument("--work", type=Path, default=Path("data/figures"),
+                    help="where generated datasets and the trained detector are kept between calls")
     fg.add_argument("--no-progress", action="store_true", help="no progress bar")
     fg.set_defaults(func=_cmd_figures)
 
     from .interop.commands import add_parsers as add_interop_parsers
 
     add_interop_parsers(sub, common)
+
+    tk = sub.add_parser("track", parents=[common], help="the tracking protocol: trackers over datasets, "
+                        "continuity and MOT scores")
+    tk.add_argument("datasets", nargs="+", type=Path, metavar="DATASET")
+    tk.add_argument("--methods", nargs="+", default=["rbnn-voxnet-kf", "rbnn-voxnet-corr"])
+    tk.add_argument("--detector", required=True, type=Path, help="detector checkpoint (trained if missing "
+                    "and --train is given)")
+    tk.add_argument("--train", type=Path, default=None, help="dataset whose train split trains the detector")
+    tk.add_argument("--seed", type=int, default=0, help="detector training seed")
+    tk.add_argument("--param", action="append", metavar="KEY=VALUE", help="a tracker parameter (repeatable)")
+    tk.add_argument("--threshold-m", type=float, default=1.0, help="centre distance of a match (m)")
+    tk.add_argument("--min-points", type=int, default=5, help="fewer returns than this: the drone is hidden")
+    tk.add_argument("--json", type=Path, default=None, help="also write everything to this file")
+    tk.set_defaults(func=_cmd_track)
+
+    pr = sub.add_parser("protocol", parents=[common], help="detection protocols (paper, held-out, ablation) "
+                        "and the segmentation sweep")
+    pr.add_argument("which", choices=["paper", "held-out", "ablation", "segmentation"])
+    pr.add_argument("--dataset", required=True, type=Path)
+    pr.add_argument("--out", required=True, type=Path, help="results JSON")
+    pr.add_argument("--methods", default="rbnn-voxnet,rbnn-features,rbnn-pointnet",
+                    help="comma-separated registered methods (paper, held-out)")
+    pr.add_argument("--set", action="append", default=[], metavar="[METHOD:]KEY=VALUE",
+                    help="a method parameter (YAML value), for one method or all; repeatable")
+    pr.add_argument("--shuffles", type=int, default=10, help="random splits (paper, ablation)")
+    pr.add_argument("--repeats", type=int, default=3, help="training seeds (held-out)")
+    pr.add_argument("--seed", type=int, default=0)
+    pr.add_argument("--bootstrap", type=int, default=500, help="bootstrap resamples per split")
+    pr.set_defaults(func=_cmd_protocol)
 
     pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")
     pf.add_argument("what", choices=["generate", "segment", "pipeline", "io"])
