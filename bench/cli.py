@@ -93,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--print-config", action="store_true",
                    help="print the complete resolved config and the plan, write nothing")
     g.add_argument("--seed", type=int, default=None, help="root seed (default: the config's)")
-    g.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    g.add_argument("--workers", type=int, default=None,
+                   help="worker processes, >= 1 (default: one per core)")
     g.add_argument("--executor", choices=["local", "ray"], default="local")
     g.add_argument("--address", default=None, help="Ray cluster address (with --executor ray)")
     mode = g.add_mutually_exclusive_group()
@@ -165,6 +166,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.verbose:
             traceback.print_exc()
         print(f"skyscan {args.command}: error: {e}", file=sys.stderr)
+        return 1
+    except OSError as e:  # one that no layer below turned into a SkyscanError
+        if args.verbose:
+            traceback.print_exc()
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"skyscan {args.command}: error: {where}{e.strerror or e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"skyscan {args.command}: interrupted", file=sys.stderr)

@@ -7,14 +7,27 @@ import sys
 import time
 
 from skyscan.config import dump_yaml
-from skyscan.errors import ConfigError
+from skyscan.errors import ConfigError, OutputError
 from ..generators.dataset import generate_dataset
 from ..generators.presets import resolve
 
 from .progress import progress
 
 
+def check_args(args: argparse.Namespace) -> None:
+    """The command line's own values, each refused with one line naming the option."""
+    if args.seed is not None and args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers} (leave it out for one "
+                          "worker per core)")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise OutputError(f"--out {args.out}: is a file, not a folder; give the dataset folder to "
+                          "write")
+
+
 def run_generate(args: argparse.Namespace) -> int:
+    check_args(args)
     cfg, preset = resolve(args.config, seed=args.seed)
     if args.print_config:
         print(f"# {preset or args.config}: " + ", ".join(

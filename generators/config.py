@@ -7,6 +7,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from skyscan.config import at_least, between, members_of, optional, ordered, positive, probability, \
+    register_checks, safe_name
+
+from .meshes import PRIMITIVE_KINDS
+
 #: Added to the tree and drone pool seeds of test sequences when ``disjoint_pools`` is on.
 TEST_POOL_SEED_OFFSET = 1_000_003
 
@@ -174,3 +179,67 @@ class GeneratorConfig:
         names = [g.name for g in self.groups]
         if len(set(names)) != len(names):
             raise ValueError(f"group names must be unique, got {names}")
+
+
+# ---- what each field may hold, checked when a config is loaded (skyscan.config.from_dict) ----
+
+#: A dataset's manifest lists every sequence and is read whole on every open (a 100 000-sequence
+#: manifest takes seconds to read); more is refused rather than planned for minutes.
+MAX_SEQUENCES = 100_000
+#: The layout sweeps every frame time of a sequence for the bounds of its movers.
+MAX_FRAMES = 1_000_000
+
+
+def _range_limits(s: SensorConfig) -> tuple[str, str] | None:
+    from .sensors import sensor_model  # sensors imports this module
+
+    model = sensor_model(s.model)
+    lo = model.min_range_m if s.min_range_m is None else s.min_range_m
+    hi = model.max_range_m if s.max_range_m is None else s.max_range_m
+    if lo >= hi:
+        return ("min_range_m", f"({lo:g} m) must be below max_range_m ({hi:g} m"
+                + (f", the {s.model}'s own" if s.max_range_m is None else "") + ")")
+    return None
+
+
+def _fits_the_field(s: SceneConfig) -> tuple[str, str] | None:
+    # the farthest point of the field from the sensor is a corner, half a diagonal away
+    if s.sensor_clearance_m >= s.field_size_m / 2 * 2**0.5:
+        return ("sensor_clearance_m", f"({s.sensor_clearance_m:g} m) leaves no room in a "
+                f"{s.field_size_m:g} m field: nothing can be placed; lower it or enlarge field_size_m")
+    return None
+
+
+def _sequence_count(c: GeneratorConfig) -> tuple[str, str] | None:
+    n = sum(g.count for g in c.groups)
+    if n > MAX_SEQUENCES:
+        return ("groups", f"ask for {n} sequences; a dataset holds at most {MAX_SEQUENCES} (its "
+                "manifest lists every one and is read whole on every open): split them over "
+                "several datasets, or use fewer, longer sequences")
+    return None
+
+
+_size = ordered(positive)
+_count = ordered(at_least(0))
+register_checks(MountConfig, height_m=at_least(0))
+register_checks(NoiseConfig, range_sigma_m=at_least(0), per_laser_bias_sigma_m=at_least(0),
+                detect_reflectivity=between(1e-6, 1.0), detect_range_m=positive,
+                detect_sharpness=positive, base_dropout=probability, attenuation_per_m=at_least(0),
+                intensity_sigma=at_least(0))
+register_checks(SensorConfig, _range_limits, rotation_hz=positive,
+                min_range_m=optional(at_least(0)), max_range_m=optional(positive))
+register_checks(SceneConfig, _fits_the_field, field_size_m=positive, sensor_clearance_m=at_least(0),
+                trees=_count, primitives=_count, drones=_count,
+                primitive_kinds=members_of(PRIMITIVE_KINDS), primitive_size_m=_size,
+                tree_height_m=_size, canopy_radius_m=_size, leaf_density_per_m3=_size,
+                leaf_size_m=positive, tree_pool_size=at_least(0), tree_pool_seed=at_least(0),
+                drone_altitude_m=ordered(at_least(0)), drone_span_m=_size,
+                hexacopter_fraction=probability, drone_pool_size=at_least(0),
+                drone_pool_seed=at_least(0), margin_m=at_least(0), max_tries=at_least(1))
+register_checks(MotionConfig, speed_mps=ordered(at_least(0)), range_m=_size,
+                altitude_m=optional(ordered(at_least(0))), drones=ordered(at_least(1)),
+                crossing_altitude_gap_m=at_least(0), canopy_offset=ordered(at_least(0)),
+                turn_rate_dps=ordered(at_least(0)), jitter_mps2=at_least(0))
+register_checks(GroupConfig, name=safe_name, count=at_least(0), frames=between(1, MAX_FRAMES))
+register_checks(GeneratorConfig, _sequence_count, seed=at_least(0), train_fraction=probability)
+

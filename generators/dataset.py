@@ -3,13 +3,16 @@
 Determinism: sequence seeds are spawned, in plan order, from one ``SeedSequence(config.seed)``, and
 every sequence is generated from its own seed alone, so the points and labels do not depend on the
 worker count or on the order in which workers finish.
+
+Jobs are planned lazily, a few ahead of the workers, so that a large dataset starts writing at once
+and planning holds no more than the sequences in flight.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from skyscan.config import config_sha256, dump_yaml, to_dict
-from skyscan.errors import DatasetExistsError, NotAvailableError, SkyscanError
+from skyscan.errors import ConfigError, DatasetExistsError, NotAvailableError, OutputError, \
+    SkyscanError
 from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecord, SequenceWriter, \
     load_manifest
 from skyscan.frame import SequenceInfo
@@ -43,7 +47,18 @@ class SequenceJob:
 
 def plan(cfg: GeneratorConfig) -> list[tuple[str, GroupConfig]]:
     """(sequence id, group) of every sequence, in the dataset's order."""
-    return [(f"{g.name}-{j:05d}", g) for g in cfg.groups for j in range(g.count)]
+    return list(iter_plan(cfg))
+
+
+def iter_plan(cfg: GeneratorConfig) -> Iterator[tuple[str, GroupConfig]]:
+    """:func:`plan`, one sequence at a time."""
+    return ((f"{g.name}-{j:05d}", g) for g in cfg.groups for j in range(g.count))
+
+
+def sequence_seed(cfg: GeneratorConfig, index: int) -> np.random.SeedSequence:
+    """The seed of the ``index``-th sequence of the plan: ``SeedSequence(cfg.seed).spawn(n)[index]``
+    without spawning the others."""
+    return np.random.SeedSequence(cfg.seed, spawn_key=(index,))
 
 
 def splits(cfg: GeneratorConfig) -> dict[str, list[str]]:
@@ -79,6 +94,9 @@ def write_job(job: SequenceJob) -> SequenceRecord:
                 w.write(frame)
     except SkyscanError as e:  # say which sequence, keep the error's type
         raise type(e)(f"sequence {job.sequence_id}: {e}") from e
+    except OSError as e:  # a full disk, a folder made read-only under us
+        raise OutputError(f"sequence {job.sequence_id}: cannot write {e.filename or job.path} "
+                          f"({e.strerror or e})") from None
     assert w.record is not None
     return w.record
 
@@ -109,26 +127,34 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
         if on_progress:
             on_progress(len(done.sequences), len(done.sequences))
         return done
+    if workers is not None and workers < 1:
+        raise ConfigError(f"workers must be >= 1 (or None for one per core), got {workers}")
     writer = DatasetWriter(Path(out), digest, mode=mode)  # type: ignore[arg-type]
-    planned = plan(cfg)
-    split_of = {sid: name for name, ids in splits(cfg).items() for sid in ids}
-    seeds = np.random.SeedSequence(cfg.seed).spawn(len(planned))
-    jobs = []
-    for (sid, group), seed in zip(planned, seeds):
-        if sid in writer.completed:
-            continue
-        if cfg.disjoint_pools and split_of.get(sid) == "test":
-            group = test_pools(group)
-        info = SequenceInfo(sequence_id=sid, format_version=FORMAT_VERSION, skyscan_version=__version__,
-                            generator=GENERATOR_NAME, preset=preset, seed=int(seed.generate_state(1)[0]),
-                            config_sha256=digest, sensor=group.sensor.model)
-        jobs.append(SequenceJob(sid, group, seed, writer.sequence_path(sid), info, config_yaml))
-    total, done = len(planned), len(planned) - len(jobs)
+    split = splits(cfg)
+    test_ids = set(split["test"]) if cfg.disjoint_pools else set()
+
+    kept = writer.completed  # from an interrupted run
+
+    def jobs() -> Iterator[SequenceJob]:
+        for i, (sid, group) in enumerate(iter_plan(cfg)):
+            if sid in kept:
+                continue
+            seed = sequence_seed(cfg, i)
+            if sid in test_ids:
+                group = test_pools(group)
+            info = SequenceInfo(sequence_id=sid, format_version=FORMAT_VERSION,
+                                skyscan_version=__version__, generator=GENERATOR_NAME, preset=preset,
+                                seed=int(seed.generate_state(1)[0]), config_sha256=digest,
+                                sensor=group.sensor.model)
+            yield SequenceJob(sid, group, seed, writer.sequence_path(sid), info, config_yaml)
+
+    total = sum(g.count for g in cfg.groups)
+    done = len(kept)
     if on_progress:
         on_progress(done, total)
     workers = workers or os.cpu_count() or 1
-    if workers == 1 or len(jobs) <= 1:
-        for job in jobs:
+    if workers == 1 or total - done <= 1:
+        for job in jobs():
             writer.add(write_job(job))
             done += 1
             if on_progress:
@@ -136,7 +162,7 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             pending = set()
-            queue = iter(jobs)
+            queue = jobs()
             for job in queue:  # keep a bounded number in flight, so an interrupt loses little
                 pending.add(pool.submit(write_job, job))
                 if len(pending) >= 4 * workers:
@@ -152,5 +178,5 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
                     if nxt is not None:
                         pending.add(pool.submit(write_job, nxt))
     return writer.finish(name=cfg.name, dataset_version=cfg.dataset_version, seed=cfg.seed,
-                         preset=preset, config=to_dict(cfg), order=[s for s, _ in planned],
-                         splits=splits(cfg))
+                         preset=preset, config=to_dict(cfg), order=[s for s, _ in iter_plan(cfg)],
+                         splits=split)

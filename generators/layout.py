@@ -90,9 +90,11 @@ def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
             raise LayoutError(f"object {i + 1} ({mesh.kind}, {2 * reach:.1f} m wide) does not fit in a "
                               f"{cfg.field_size_m:g} m field")
         is_drone = mesh.class_id == DRONE_ID
+        near_sensor = 0  # draws refused by the clearance rule (the rest overlapped something)
         for _ in range(cfg.max_tries):
             xy = rng.uniform(-half + reach, half - reach, 2)
             if np.hypot(*xy) < cfg.sensor_clearance_m + reach:
+                near_sensor += 1
                 continue
             z = float(rng.uniform(*cfg.drone_altitude_m)) if is_drone else 0.0
             obj = SceneObject(first_track_id + i, mesh, static((xy[0], xy[1], z), rng.uniform(0, 2 * np.pi)),
@@ -103,8 +105,15 @@ def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
                 taken.append(bounds)
                 break
         else:
+            what = (f"cannot place object {i + 1} of {len(bodies)} ({mesh.kind}, {2 * reach:.1f} m wide) "
+                    f"in a {cfg.field_size_m:g} m field after {cfg.max_tries} tries")
+            if near_sensor == cfg.max_tries:
+                raise LayoutError(
+                    f"{what}: every draw came within scene.sensor_clearance_m ({cfg.sensor_clearance_m:g} m)"
+                    f" of the sensor, counting the object's own reach ({reach:.1f} m); lower "
+                    "sensor_clearance_m or enlarge field_size_m")
             raise LayoutError(
-                f"cannot place object {i + 1} of {len(bodies)} ({mesh.kind}, {2 * reach:.1f} m wide) "
-                f"in a {cfg.field_size_m:g} m field after {cfg.max_tries} tries: {len(taken)} objects "
-                f"already fill it; lower the object counts or enlarge scene.field_size_m")
+                f"{what}: {cfg.max_tries - near_sensor} draws came within scene.margin_m "
+                f"({cfg.margin_m:g} m) of the {len(taken)} objects already there, {near_sensor} within "
+                f"sensor_clearance_m of the sensor; lower the object counts or enlarge field_size_m")
     return placed

@@ -4,6 +4,11 @@ A config is a tree of frozen dataclasses with defaults in code. :func:`from_dict
 mapping and rejects unknown and mistyped keys with an error that names the key path and the file;
 :func:`to_dict` gives back the plain mapping that is saved as the resolved config.
 
+Meaning is checked too, when a config is loaded: every float must be finite, and a dataclass may
+declare what each field may hold with :func:`register_checks` (ranges ordered, sizes positive,
+probabilities in [0, 1], names safe as file names ...), so that a mistake never becomes a silently
+empty or wrong dataset.
+
 Supported field types: ``bool``, ``int``, ``float`` (an int is accepted), ``str``, ``Literal[...]``,
 ``X | None``, ``tuple[X, ...]``, fixed ``tuple[X, Y]``, ``dict[str, X]`` and nested dataclasses.
 """
@@ -12,9 +17,11 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import math
+import re
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, Literal, TypeVar, Union
 
@@ -74,6 +81,8 @@ def _coerce(tp: Any, value: Any, key: str, source: str) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{source}: {key} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ConfigError(f"{source}: {key} must be a finite number, got {value!r}")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
@@ -108,16 +117,113 @@ def from_dict(cls: type[T], data: Any, *, source: str = "<config>", prefix: str 
         full = f"{prefix}.{k}" if prefix else str(k)
         raise ConfigError(f"{source}: unknown key {full!r} (known at {where}: {', '.join(fields)})")
     kwargs = {}
+    rules, whole = _CHECKS.get(cls, ({}, ()))
     for name, f in fields.items():
         full = f"{prefix}.{name}" if prefix else name
         if name in data:
             kwargs[name] = _coerce(hints[name], data[name], full, source)
+            problem = rules[name](kwargs[name]) if name in rules else None
+            if problem:
+                raise ConfigError(f"{source}: {full} {problem}, got {_show(data[name])}")
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
             raise ConfigError(f"{source}: missing required key {full!r}")
     try:
-        return cls(**kwargs)
+        obj = cls(**kwargs)
     except (ValueError, TypeError) as e:  # a dataclass's own __post_init__ check
         raise ConfigError(f"{source}: {where}: {e}") from None
+    for check in whole:
+        found = check(obj)
+        if found:
+            name, problem = found
+            full = f"{prefix}.{name}" if prefix else name
+            raise ConfigError(f"{source}: {full} {problem}")
+    return obj
+
+
+# ---- checks of meaning --------------------------------------------------------------------------
+
+#: A field check: the coerced value -> None, or the problem ("must be > 0").
+Check = Callable[[Any], "str | None"]
+#: A check of a whole dataclass: the object -> None, or (field name, problem with the values).
+WholeCheck = Callable[[Any], "tuple[str, str] | None"]
+
+_CHECKS: dict[type, tuple[dict[str, Check], tuple[WholeCheck, ...]]] = {}
+
+
+def register_checks(cls: type, *whole: WholeCheck, **fields: Check) -> None:
+    """Declare what the fields of the config dataclass ``cls`` may hold.
+
+    :func:`from_dict` applies ``fields[name]`` to every value given for ``name`` and then each of
+    ``whole`` to the built object, and raises a :class:`ConfigError` naming the file, the key path,
+    the rule and the value. Defaults in code are not checked (they are the code's own business).
+    Registering again adds to, and replaces per field, what was registered before.
+    """
+    unknown = [n for n in fields if n not in {f.name for f in dataclasses.fields(cls)}]
+    if unknown:
+        raise TypeError(f"{cls.__name__} has no field(s) {', '.join(unknown)}")
+    old_fields, old_whole = _CHECKS.get(cls, ({}, ()))
+    _CHECKS[cls] = ({**old_fields, **fields}, old_whole + whole)
+
+
+def _show(value: Any) -> str:
+    return repr(list(value)) if isinstance(value, tuple) else repr(value)
+
+
+def at_least(bound: float) -> Check:
+    """A number >= ``bound``."""
+    return lambda v: None if v >= bound else f"must be >= {bound:g}"
+
+
+def positive(v: Any) -> str | None:
+    """A number > 0."""
+    return None if v > 0 else "must be > 0"
+
+
+def between(lo: float, hi: float) -> Check:
+    """A number in [lo, hi]."""
+    return lambda v: None if lo <= v <= hi else f"must be in [{lo:g}, {hi:g}]"
+
+
+#: A probability or a fraction: in [0, 1].
+probability = between(0.0, 1.0)
+
+
+def ordered(each: Check = lambda v: None) -> Check:
+    """An inclusive (min, max) range: both ends pass ``each``, and min <= max."""
+    def check(v):
+        for end in v:
+            problem = each(end)
+            if problem:
+                return f"(a [min, max] range) {problem} at both ends"
+        return None if v[0] <= v[1] else "must be a [min, max] range with min <= max"
+    return check
+
+
+def optional(check: Check) -> Check:
+    """None, or a value that passes ``check``."""
+    return lambda v: None if v is None else check(v)
+
+
+def members_of(allowed: tuple[str, ...]) -> Check:
+    """A non-empty list whose every item is one of ``allowed``."""
+    def check(v):
+        bad = [x for x in v if x not in allowed]
+        if bad or not v:
+            return f"must be a non-empty list of {', '.join(map(repr, allowed))}"
+        return None
+    return check
+
+
+_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
+def safe_name(v: str) -> str | None:
+    """A name usable in file names everywhere: letters, digits, '_', '.', '-', 1-64 of them,
+    not starting with '.', '_' or '-'."""
+    if _SAFE_NAME.fullmatch(v) and not v.endswith("."):
+        return None
+    return ("must be 1-64 letters, digits, '_', '.' or '-', starting with a letter or digit (it "
+            "becomes part of file names)")
 
 
 def to_dict(obj: Any) -> Any:

@@ -1,0 +1,210 @@
+"""Every bad input: one line on stderr naming what is wrong, a non-zero exit, nothing written.
+
+One table: (case, what the user runs, the fragment the one line must hold). YAML cases override the
+``tiny`` preset; dataset cases edit a valid dataset's ``dataset.yaml`` by hand and run both ``info``
+and ``validate``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+
+from skyscan.bench.cli import main
+
+from conftest import write_dataset
+
+YAML_CASES = [
+    ("drones backwards", "scene: {drones: [3, 1]}", "scene.drones must be a [min, max] range with min <= max, got [3, 1]"),
+    ("negative drones", "scene: {drones: [-2, -1]}", "scene.drones (a [min, max] range) must be >= 0 at both ends"),
+    ("rotation 0", "sensor: {rotation_hz: 0}", "sensor.rotation_hz must be > 0, got 0"),
+    ("negative sigma", "sensor: {noise: {range_sigma_m: -0.1}}", "sensor.noise.range_sigma_m must be >= 0, got -0.1"),
+    ("negative tree", "scene: {tree_height_m: [-4.0, 12.0]}", "scene.tree_height_m (a [min, max] range) must be > 0"),
+    ("inf", "sensor: {rotation_hz: .inf}", "sensor.rotation_hz must be a finite number, got inf"),
+    ("nan", "scene: {drone_span_m: [.nan, 1.0]}", "scene.drone_span_m[0] must be a finite number, got nan"),
+    ("blob", "scene: {primitive_kinds: [cube, blob]}", "scene.primitive_kinds must be a non-empty list of 'cube'"),
+    ("margin", "scene: {margin_m: -5}", "scene.margin_m must be >= 0, got -5"),
+    ("clearance", "scene: {sensor_clearance_m: -1}", "scene.sensor_clearance_m must be >= 0, got -1"),
+    ("hexacopters", "scene: {hexacopter_fraction: 7}", "scene.hexacopter_fraction must be in [0, 1], got 7"),
+    ("leaf size", "scene: {leaf_size_m: 0}", "scene.leaf_size_m must be > 0, got 0"),
+    ("ranges", "sensor: {min_range_m: 50, max_range_m: 10}", "sensor.min_range_m (50 m) must be below max_range_m (10 m)"),
+    ("min over the model", "sensor: {min_range_m: 150}", "must be below max_range_m (120 m, the hdl64e's own)"),
+    ("negative seed", "seed: -3", "seed must be >= 0, got -3"),
+    ("group a/b", "groups: [{name: a/b}]", "groups[0].name must be 1-64 letters, digits"),
+    ("group in a group", "groups: [{name: x, motion: {drones: [0, 2]}}]", "groups[0].motion.drones (a [min, max] range) must be >= 1"),
+    ("no room", "scene: {sensor_clearance_m: 40.0}", "scene.sensor_clearance_m (40 m) leaves no room in a 50 m field"),
+    ("huge", "groups: [{name: scene, count: 2000000}]", "ask for 2000000 sequences; a dataset holds at most 100000"),
+    ("train fraction", "train_fraction: 1.5", "train_fraction must be in [0, 1], got 1.5"),
+]
+
+
+def _tree(root: Path) -> dict[str, str]:
+    if not root.exists():
+        return {}
+    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def _one_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert "Traceback" not in err[0]
+    return err[0]
+
+
+@pytest.mark.parametrize("case, text, fragment", YAML_CASES, ids=[c[0] for c in YAML_CASES])
+def test_bad_yaml_is_one_line_and_writes_nothing(tmp_path: Path, capsys, case, text, fragment):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text("preset: tiny\n" + text + "\n")
+    out = tmp_path / "out"
+    assert main(["generate", str(cfg), "--out", str(out), "--no-progress"]) == 1
+    line = _one_line(capsys)
+    assert line.startswith(f"skyscan generate: error: {cfg}: ") and fragment in line, line
+    assert not out.exists()
+
+
+def _unwritable(tmp_path: Path, request) -> Path:
+    """A folder this process cannot write into, also as root (which ignores permission bits)."""
+    d = tmp_path / "readonly"
+    d.mkdir()
+    d.chmod(0o555)
+    request.addfinalizer(lambda: d.chmod(0o755))
+    if not os.access(d, os.W_OK):
+        return d
+    if subprocess.run(["chattr", "+i", str(d)], capture_output=True).returncode == 0:
+        request.addfinalizer(lambda: subprocess.run(["chattr", "-i", str(d)]))
+        return d
+    return Path("/sys/skyscan-unwritable")  # sysfs refuses mkdir even to root
+
+
+CLI_CASES = [
+    ("seed -1", ["--seed", "-1"], "--seed must be >= 0, got -1"),
+    ("workers -1", ["--workers", "-1"], "--workers must be >= 1, got -1 (leave it out for one worker per core)"),
+    ("workers 0", ["--workers", "0"], "--workers must be >= 1, got 0"),
+    ("out is a file", "FILE", "is a file, not a folder"),
+    ("out is read-only", "READONLY", "cannot write the dataset there"),
+]
+
+
+@pytest.mark.parametrize("case, extra, fragment", CLI_CASES, ids=[c[0] for c in CLI_CASES])
+def test_bad_command_line_is_one_line_and_writes_nothing(tmp_path: Path, capsys, request, case, extra,
+                                                         fragment):
+    out = tmp_path / "out"
+    if extra == "FILE":
+        out.write_text("my file")
+        extra = []
+    elif extra == "READONLY":
+        out = _unwritable(tmp_path, request) / "out"
+        extra = []
+    before = _tree(out.parent)
+    assert main(["generate", "tiny", "--out", str(out), "--no-progress", *extra]) == 1
+    line = _one_line(capsys)
+    assert line.startswith("skyscan generate: error: ") and fragment in line, line
+    assert _tree(out.parent) == before
+
+
+MANIFEST_CASES = [
+    ("seed abc", lambda d: d.update(seed="abc"), "dataset.yaml: seed must be an integer, got str 'abc'"),
+    ("frames many", lambda d: d["sequences"][0].update(frames="many"),
+     "dataset.yaml: sequences[0].frames must be an integer, got str 'many'"),
+    ("splits list", lambda d: d.update(splits=["seq000"]), "dataset.yaml: splits must be a mapping, got list"),
+    ("splits int", lambda d: d.update(splits=3), "dataset.yaml: splits must be a mapping, got int 3"),
+    ("split members int", lambda d: d.update(splits={"train": 3}), "dataset.yaml: splits.train must be a list"),
+    ("sequences a mapping", lambda d: d.update(sequences={"a": 1}), "dataset.yaml: sequences must be a list"),
+    ("negative points", lambda d: d["sequences"][1].update(points=-1), "sequences[1].points must be >= 0"),
+    ("file outside", lambda d: d["sequences"][1].update(file="../../etc/passwd"),
+     "sequences[1].file '../../etc/passwd' must be a relative path inside sequences/"),
+    ("bad sha", lambda d: d["sequences"][0].update(sha256="xyz"), "sequences[0].sha256 must be 64 lowercase hex"),
+    ("duplicate file", lambda d: d["sequences"][1].update(file="seq000.mcap"), "sequence file 'seq000.mcap' is listed twice"),
+]
+
+
+@pytest.mark.parametrize("command", ["info", "validate"])
+@pytest.mark.parametrize("case, edit, fragment", MANIFEST_CASES, ids=[c[0] for c in MANIFEST_CASES])
+def test_hand_edited_manifest_is_one_line_under_info_and_validate(tmp_path: Path, capsys, command, case,
+                                                                  edit, fragment):
+    root = write_dataset(tmp_path / "ds", n_frames=1, n_points=10)
+    path = root / "dataset.yaml"
+    doc = yaml.safe_load(path.read_text())
+    edit(doc)
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    before = _tree(root)
+    assert main([command, str(root)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "Traceback" not in "\n".join(err)
+    problems = [ln for ln in err if not ln.endswith("problem(s))")]  # validate adds a summary line
+    assert len(problems) == 1 and fragment in problems[0], err
+    assert _tree(root) == before
+
+
+def _ros2_bag(root: Path) -> Path:
+    root.mkdir()
+    (root / "metadata.yaml").write_text("rosbag2_bagfile_information:\n  version: 8\n"
+                                        "  storage_identifier: mcap\n")
+    (root / "bag_0.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\0" * 64 + b"\x89MCAP0\r\n")
+    return root
+
+
+def _kitti(root: Path) -> Path:
+    (root / "sequences" / "00" / "velodyne").mkdir(parents=True)
+    (root / "sequences" / "00" / "velodyne" / "000000.bin").write_bytes(b"\0" * 16)
+    return root
+
+
+@pytest.mark.parametrize("command", ["info", "validate"])
+@pytest.mark.parametrize("make, kind", [(_ros2_bag, "a ROS 2 bag"), (_kitti, "SemanticKITTI"),
+                                        (lambda r: r.mkdir() or r, None)])
+def test_a_folder_that_is_not_a_dataset_says_what_it_is_not(tmp_path: Path, capsys, command, make, kind):
+    root = make(tmp_path / "folder")
+    before = _tree(root)
+    assert main([command, str(root)]) == 1
+    err = capsys.readouterr().err
+    assert f"{root}: not a skyscan dataset (no dataset.yaml" in err
+    assert (kind or "no dataset.yaml)") in err
+    assert "--resume" not in err and _tree(root) == before
+
+
+def test_an_interrupted_run_keeps_its_resume_advice(tmp_path: Path, capsys):
+    from skyscan.format import DatasetWriter
+
+    DatasetWriter(tmp_path / "ds", "0" * 64)
+    assert main(["info", str(tmp_path / "ds")]) == 1
+    line = _one_line(capsys)
+    assert "is an interrupted skyscan run" in line and "--resume" in line
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("scene: {field_size_m: 12.0, sensor_clearance_m: 7.5, trees: [1, 1], primitives: [0, 0], drones: [0, 0]}",
+     "every draw came within scene.sensor_clearance_m (7.5 m) of the sensor"),
+    ("scene: {field_size_m: 12.0, trees: [40, 40], max_tries: 30}",  # the first tree is 5.6 m wide
+     "every draw came within scene.sensor_clearance_m (3 m) of the sensor"),
+    ("scene: {field_size_m: 20.0, sensor_clearance_m: 1.0, trees: [40, 40], canopy_radius_m: [1.0, 1.2], "
+     "primitives: [0, 0], drones: [0, 0], max_tries: 30}",
+     "draws came within scene.margin_m (0.5 m) of the"),
+])
+def test_an_impossible_layout_names_its_real_cause(tmp_path: Path, capsys, text, fragment):
+    cfg = tmp_path / "crowded.yaml"
+    cfg.write_text(f"preset: tiny\n{text}\ngroups:\n  - {{name: scene, scenario: static, count: 1}}\n")
+    out = tmp_path / "out"
+    assert main(["generate", str(cfg), "--out", str(out), "--workers", "1", "--no-progress"]) == 1
+    line = _one_line(capsys)
+    assert "sequence scene-00000: cannot place object" in line and fragment in line, line
+    assert not (out / "dataset.yaml").exists()  # nothing that looks complete
+
+
+def test_lazily_spawned_sequence_seeds_are_the_spawned_ones():
+    """Planning spawns each sequence's seed on demand; it must be numpy's own spawn, in order."""
+    import numpy as np
+
+    from skyscan.generators.dataset import sequence_seed
+    from skyscan.generators.presets import resolve
+
+    cfg, _ = resolve("tiny", seed=11)
+    spawned = np.random.SeedSequence(11).spawn(6)
+    for i, want in enumerate(spawned):
+        assert sequence_seed(cfg, i).generate_state(4).tolist() == want.generate_state(4).tolist()
