@@ -7,7 +7,6 @@ import pytest
 
 from skyscan.generators.config import NoiseConfig
 from skyscan.generators.returns import detection_probability
-from skyscan.generators.sensors import sensor_model, sweep_rays
 from skyscan.generators.sequence import generate_frames
 
 from scenes import group, surrounding_cylinder, wall
@@ -15,9 +14,14 @@ from scenes import group, surrounding_cylinder, wall
 CALIBRATION = "/".join(__file__.split("/")[:-2]) + "/generators/data/hdl64e_s2_calibration.csv"
 
 
+def _calibration() -> tuple[np.ndarray, np.ndarray]:
+    """(elevation, azimuth offset) of each laser, degrees, read from the CSV by hand."""
+    rows = sorted((ln.split(",") for ln in open(CALIBRATION) if ln[0].isdigit()), key=lambda r: int(r[0]))
+    return np.array([float(r[1]) for r in rows]), np.array([float(r[2]) for r in rows])
+
+
 def _calibrated_elevations() -> np.ndarray:
-    rows = [ln.split(",") for ln in open(CALIBRATION) if ln[0].isdigit()]
-    return np.array([float(r[1]) for r in sorted(rows, key=lambda r: int(r[0]))])
+    return _calibration()[0]
 
 
 def test_rings_recover_the_64_calibrated_elevations():
@@ -75,10 +79,15 @@ def test_range_noise_along_the_ray_has_the_configured_sigma():
     # sample std of n normal draws: sd(s) = sigma / sqrt(2 (n - 1)); allow 5 of them
     assert abs(residual.std(ddof=1) - sigma) < 5 * sigma / np.sqrt(2 * (n - 1))
     assert abs(residual.mean()) < 5 * sigma / np.sqrt(n)
-    # noise is along the ray: the direction of every point is exactly its ray's
-    rays = sweep_rays(sensor_model("hdl64e"), 10.0)
-    assert np.all(np.isin(frame.points.ring, np.arange(64)))
-    assert rays.directions.shape == (2083 * 64, 3)
+    # noise is along the ray: the direction of every point is exactly its ray's, which follows by
+    # hand from the calibration: step k = t_offset * 20833 Hz, azimuth -k * 0.1728 deg + offset
+    el_deg, az_off_deg = _calibration()
+    ring = frame.points.ring
+    k = np.round(frame.points.t_offset_ns.astype(np.float64) * 20833 / 1e9)
+    el = np.radians(el_deg[ring])
+    az = np.radians(-k * 360 * 10 / 20833 + az_off_deg[ring])
+    want = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=1)
+    np.testing.assert_allclose(d, want, atol=2e-6)
 
 
 def test_per_laser_bias_is_fixed_per_laser():
