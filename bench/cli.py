@@ -49,11 +49,14 @@ def _cmd_methods(args: argparse.Namespace) -> int:
     from skyscan.registry import methods
 
     regs = methods.registrations()
+    problems = methods.problems()
     if not regs:
         print("no methods registered")
     for r in regs:
         print(f"{r.name:<24} {r.source}")
-    return 0
+    for problem in problems.values():  # the others are listed all the same
+        print(f"skyscan methods: error: {problem}", file=sys.stderr)
+    return 1 if problems else 0
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:

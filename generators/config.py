@@ -1,5 +1,17 @@
-"""The generator's typed config. Every number of a dataset is a field here; presets are YAML files
-that set some of them (``presets/*.yaml``), and a user YAML may override a preset.
+"""The generator's typed config: the numbers a user sets. Presets are YAML files that set some of
+them (``presets/*.yaml``), and a user YAML may override a preset. Every field is checked for meaning
+when a config is loaded (the block at the end of this module).
+
+Not every number of a dataset is a field. Constants in code: the sensor models' geometry
+(``sensors.py``); the materials' reflectivity ranges and the shapes' proportions (``meshes.py``);
+the ground's reflectivity, 0.2 (``raycast.GROUND_REFLECTIVITY``); and the shape of the scenarios'
+motion (``scenarios.py``): manoeuvre legs of 0.8-2 s, speed changes of 1-3 m/s^2 kept within half
+the lowest and 1.5 times the highest ``speed_mps``, climbs of 0.5-1.5 m/s^2, a start heading
+0.3 rad (s.d.) off the tangent for ``linear`` and ``maneuver``, crossing headings 0.1 rad off their
+even spread, the canopy 0.1 rad off the mount's yaw, a canopy pass at 72.5 % of the tree's height
+(the canopy's centre), a range sweep 0.1 m (s.d.) off the sensor's height, and the jitter's turn
+and climb parts at 1/10 and 1/3 of ``jitter_mps2``. Changing any of them changes the generator's
+output, and so calls for a new ``dataset_version``.
 """
 
 from __future__ import annotations
@@ -116,8 +128,10 @@ class MotionConfig:
     ``speed_mps``: horizontal speed range. ``range_m``: distance from the sensor of the scenario's
     event (the canopy, the crossing point, the sweep's start). ``altitude_m``: None = the scene's
     drone altitudes (``canopy_pass`` flies at canopy centre height, ``range_sweep`` level with the
-    sensor). ``drones``: how many drones cross (``crossing``). ``canopy_offset``: where the path
-    cuts the canopy, as a fraction of its radius from the trunk axis (0.6-0.9 = the edge).
+    sensor). ``drones``: how many drones cross (``crossing``). ``canopy_offset``: how far from the
+    trunk axis the straight path passes (on the far side of the tree from the sensor), as a
+    fraction of the canopy's radius: 0 goes through the trunk, 1 grazes the canopy's outline; the
+    default 0.3-0.7 crosses the outer half of the canopy, among the leaves.
     ``jitter_mps2``: the random accelerations that make "nearly constant" velocity.
     """
 

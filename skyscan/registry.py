@@ -7,6 +7,11 @@ A plugin distribution declares its methods in the entry-point group ``skyscan.me
 
 skyscan's own methods are declared the same way in its ``pyproject.toml``. A name registered from
 two different places is an error that names both.
+
+A broken plugin does not hide the others: an entry point that fails to load (or whose name clashes
+with another registration) is kept aside by name with its error, every other one still loads, and
+asking for the broken name raises that error (:meth:`Registry.problems` lists them all; ``skyscan
+methods`` prints them).
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ class Registry:
     def __init__(self, group: str = ENTRY_POINT_GROUP):
         self.group = group
         self._entries: dict[str, Registration] = {}
+        self._broken: dict[str, str] = {}
         self._loaded = False
 
     def register(self, name: str, factory: Callable[..., Any], *, source: str | None = None) -> None:
@@ -61,7 +67,11 @@ class Registry:
         self._entries[name] = Registration(name, factory, source)
 
     def load_entry_points(self, entry_points: Any = None) -> None:
-        """Register every entry point of :attr:`group` (once; pass ``entry_points`` to inject)."""
+        """Register every entry point of :attr:`group` (once; pass ``entry_points`` to inject).
+
+        One that fails to import, or clashes with a name registered elsewhere, is recorded in
+        :meth:`problems` under its name; the others load regardless.
+        """
         if entry_points is None:
             if self._loaded:
                 return
@@ -73,29 +83,42 @@ class Registry:
             source = f"entry point '{ep.name} = {ep.value}'{where}"
             try:
                 factory = ep.load()
-            except Exception as e:  # a broken plugin must not hide the others' names
-                raise RegistryError(f"{source} failed to load: {type(e).__name__}: {e}") from e
-            self.register(ep.name, factory, source=source)
+            except Exception as e:  # a broken plugin must not hide the others: report it by name
+                self._broken[ep.name] = f"method {ep.name!r}: {source} failed to load: " \
+                                        f"{type(e).__name__}: {e}"
+                continue
+            try:
+                self.register(ep.name, factory, source=source)
+            except RegistryError as e:
+                self._broken[ep.name] = str(e)
+
+    def problems(self) -> dict[str, str]:
+        """Name -> error of every entry point that could not be registered."""
+        self.load_entry_points()
+        return dict(self._broken)
 
     def get(self, name: str) -> Registration:
         self.load_entry_points()
+        if name in self._broken:
+            raise RegistryError(self._broken[name])
         try:
             return self._entries[name]
         except KeyError:
             known = ", ".join(sorted(self._entries)) or "none"
-            raise RegistryError(f"unknown method {name!r}; registered: {known}") from None
+            broken = f"; broken: {', '.join(sorted(self._broken))}" if self._broken else ""
+            raise RegistryError(f"unknown method {name!r}; registered: {known}{broken}") from None
 
     def create(self, name: str, **params: Any) -> Any:
         """Build the method ``name`` with keyword parameters."""
         return self.get(name).factory(**params)
 
     def names(self) -> list[str]:
+        """The names that can be created (a broken one is in :meth:`problems` instead)."""
         self.load_entry_points()
-        return sorted(self._entries)
+        return sorted(n for n in self._entries if n not in self._broken)
 
     def registrations(self) -> list[Registration]:
-        self.load_entry_points()
-        return [self._entries[n] for n in sorted(self._entries)]
+        return [self._entries[n] for n in self.names()]
 
 
 #: The process-wide registry of methods.

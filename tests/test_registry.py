@@ -63,10 +63,47 @@ def test_entry_point_clashing_with_a_registered_name(tmp_path: Path, monkeypatch
     monkeypatch.syspath_prepend(str(tmp_path))
     reg = Registry()
     reg.register("dummy", Dummy, source="tests")
+    reg.load_entry_points()  # the clash is kept aside by name, it does not stop the loading
     with pytest.raises(RegistryError, match=r"'dummy' is registered twice: by tests and by entry "
                                             r"point 'dummy = clash_plugin_mod:Method' in clash_plugin 1.0"):
-        reg.load_entry_points()
+        reg.get("dummy")
+    assert "dummy" not in reg.names() and "dummy" in reg.problems()
     sys.modules.pop("clash_plugin_mod", None)
+
+
+def _write_broken_plugin(site: Path) -> None:
+    (site / "broken_plugin_mod.py").write_text("import numpy_that_is_not_installed\n")
+    info = site / "broken_plugin-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken_plugin\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[{ENTRY_POINT_GROUP}]\naaa-broken = broken_plugin_mod:M\n")
+
+
+def test_a_broken_plugin_is_reported_by_name_and_hides_no_other(tmp_path: Path, monkeypatch, capsys):
+    # "aaa-broken" sorts (and, in most environments, loads) before the good plugin
+    _write_broken_plugin(tmp_path)
+    _write_plugin(tmp_path, "good_plugin", "good_plugin_mod", ["zzz-good"])
+    monkeypatch.syspath_prepend(str(tmp_path))
+    reg = Registry()
+    assert "zzz-good" in reg.names() and reg.create("zzz-good", k=2).k == 2
+    problems = reg.problems()
+    assert list(problems) == ["aaa-broken"]
+    assert "broken_plugin_mod:M' in broken_plugin 0.1 failed to load: ModuleNotFoundError" in problems["aaa-broken"]
+    with pytest.raises(RegistryError, match="'aaa-broken'.*failed to load"):
+        reg.get("aaa-broken")
+    with pytest.raises(RegistryError, match="unknown method 'other'; registered: .*zzz-good.*; broken: aaa-broken"):
+        reg.get("other")
+
+    import skyscan.registry
+    from skyscan.bench.cli import main
+
+    monkeypatch.setattr(skyscan.registry, "methods", Registry())
+    assert main(["methods"]) == 1
+    out, err = capsys.readouterr()
+    assert "zzz-good" in out
+    assert err.strip().splitlines() == [f"skyscan methods: error: {problems['aaa-broken']}"]
+    for mod in ("good_plugin_mod", "broken_plugin_mod"):
+        sys.modules.pop(mod, None)
 
 
 def test_fake_entry_points_are_injectable():
