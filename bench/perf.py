@@ -122,33 +122,48 @@ def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
     paths = [ds.path_of(s) for s in ds.sequence_ids]
     size = sum(p.stat().st_size for p in paths)
 
-    def raw():
+    def raw(path) -> int:
         n = 0
-        for p in paths:
-            with open(p, "rb") as f:
-                for _, _, m in make_reader(f, validate_crcs=True).iter_messages():
-                    n += len(m.data)
+        with open(path, "rb") as f:
+            for _, _, m in make_reader(f, validate_crcs=True).iter_messages():
+                n += len(m.data)
         return n
 
-    def ours():
+    def ours(sid) -> tuple[int, int]:
         frames = points = 0
-        for sid in ds.sequence_ids:
-            for fr in ds.frames(sid):
-                frames += 1
-                points += len(fr.points)
+        for fr in ds.frames(sid):
+            frames += 1
+            points += len(fr.points)
         return frames, points
 
-    payload = raw()
-    frames, points = ours()
-    t_raw = _best(raw, repeat)
-    t_ours = _best(ours, repeat)
+    payload = sum(raw(p) for p in paths)  # warm both sides' caches
+    frames, points = map(sum, zip(*(ours(s) for s in ds.sequence_ids)))
+    # the two sides interleaved file by file (which goes first alternates), so that a busy
+    # machine slows both alike; one ratio per repetition
+    t_raw, t_ours = [], []
+    for r in range(repeat):
+        a = b = 0.0
+        for k, (sid, path) in enumerate(zip(ds.sequence_ids, paths)):
+            for side in ((0, 1) if (k + r) % 2 == 0 else (1, 0)):
+                t0 = time.perf_counter()
+                raw(path) if side == 0 else ours(sid)
+                dt = time.perf_counter() - t0
+                if side == 0:
+                    a += dt
+                else:
+                    b += dt
+        t_raw.append(a)
+        t_ours.append(b)
+    ratios = sorted(x / y for x, y in zip(t_raw, t_ours))
+    best_raw, best_ours = min(t_raw), min(t_ours)
     out = {
         "dataset": str(dataset), "sequences": len(paths), "frames": frames, "points": points,
         "file_mb": size / 1e6, "payload_mb": payload / 1e6, "compression": "zstd chunks (4 MiB)",
         "bytes_per_frame": size / frames, "bytes_per_point": size / max(points, 1),
-        "raw_mcap_frames_per_s": frames / t_raw, "skyscan_frames_per_s": frames / t_ours,
-        "raw_mcap_mb_per_s": size / 1e6 / t_raw, "skyscan_mb_per_s": size / 1e6 / t_ours,
-        "ratio": t_raw / t_ours,
+        "raw_mcap_frames_per_s": frames / best_raw, "skyscan_frames_per_s": frames / best_ours,
+        "raw_mcap_mb_per_s": size / 1e6 / best_raw, "skyscan_mb_per_s": size / 1e6 / best_ours,
+        "ratio": float(np.median(ratios)), "ratio_min": ratios[0], "ratio_max": ratios[-1],
+        "repeats": repeat,
     }
     if tmp is not None:
         tmp.cleanup()
@@ -168,7 +183,8 @@ def run_perf(args: argparse.Namespace) -> int:
                "  cold = the first pass, which also builds the tree and drone pools)", res)
     elif args.what == "io":
         res = perf_io(args.dataset, repeat=args.repeat)
-        _print("perf io (ratio = skyscan rate / raw mcap rate, both checking CRCs; target >= 0.9)", res)
+        _print("perf io (ratio = skyscan rate / raw mcap rate, both checking CRCs, interleaved file by file;\n"
+               "  median, min and max over the repetitions; target >= 0.9)", res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet: it lands with the "
                                 "methods issue")

@@ -224,3 +224,14 @@ def test_crc_checks_leave_clean_files_reading_the_same(dataset: Path):
         msg.ParseFromString(data)
         xyz = np.frombuffer(msg.data, np.float32).reshape(-1, 7)[:, :3]
         np.testing.assert_array_equal(xyz, frame.points.xyz)
+
+
+def test_the_fast_crc_is_zlibs():
+    """The reader's CRC-32 (ISA-L's where installed) gives zlib.crc32's values, chained too."""
+    import zlib
+
+    from skyscan.format.lean import crc32
+
+    rng = np.random.default_rng(0)
+    a, b = rng.bytes(100_003), rng.bytes(17)
+    assert crc32(a) == zlib.crc32(a) and crc32(b, crc32(a)) == zlib.crc32(a + b) and crc32(b"") == 0

@@ -15,13 +15,17 @@ means none was written, as the MCAP specification says).
 from __future__ import annotations
 
 import struct
-import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import BinaryIO
 
 import lz4.frame
 import zstandard
+
+try:  # ISA-L's CRC-32 gives zlib.crc32's values ~50x faster: checking a chunk costs ~2 us, not ~90
+    from isal.isal_zlib import crc32
+except ImportError:  # a platform without an isal wheel: the same check, slower
+    from zlib import crc32
 
 MAGIC = b"\x89MCAP0\r\n"
 
@@ -115,7 +119,7 @@ def _chunk_records(f: BinaryIO, start: int, length: int, what: str) -> bytes:
     if len(data) != size:
         raise ChunkError(f"{what}: {len(data)} bytes uncompressed, its header says {size}")
     if crc != 0:
-        got = zlib.crc32(data)
+        got = crc32(data)
         if got != crc:
             raise CrcError(f"{what}: CRC mismatch (recorded {crc:08x}, computed {got:08x}); the "
                            "file's bytes changed after it was written")
@@ -187,7 +191,7 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
     whole = f.read(footer_start - summary_start)
     if crc != 0:
         # the CRC covers the summary section (with its offsets) and the footer up to the CRC itself
-        got = zlib.crc32(tail[:_RECORD.size + 16], zlib.crc32(whole))
+        got = crc32(tail[:_RECORD.size + 16], crc32(whole))
         if got != crc:
             raise CrcError(f"summary section: CRC mismatch (recorded {crc:08x}, computed {got:08x}); "
                            "the file's bytes changed after it was written")
