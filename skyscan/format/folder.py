@@ -49,19 +49,19 @@ def journal_is_ours(root: Path) -> bool:
 def foreign_kind(root: Path) -> str | None:
     """A guess at what a folder that is not a skyscan dataset holds, to say so in errors."""
     root = Path(root)
-    meta = root / "metadata.yaml"
     try:
+        meta = root / "metadata.yaml"
         if meta.is_file() and "rosbag2_bagfile_information" in meta.read_text(errors="replace"):
             return "a ROS 2 bag"
-    except OSError:
+        seq = root / SEQUENCES_DIR
+        if seq.is_dir() and any(p.is_dir() and (p / "velodyne").is_dir() for p in seq.iterdir()):
+            return "a KITTI / SemanticKITTI tree (sequences/NN/velodyne)"
+        if any(root.glob("*.bag")):
+            return "a folder of ROS 1 bags"
+        if any(root.glob("*.mcap")):
+            return "a folder of MCAP files (a dataset keeps them under sequences/ beside dataset.yaml)"
+    except OSError:  # only a guess for a message: an unreadable folder is just not recognised
         pass
-    seq = root / SEQUENCES_DIR
-    if seq.is_dir() and any(p.is_dir() and (p / "velodyne").is_dir() for p in seq.iterdir()):
-        return "a KITTI / SemanticKITTI tree (sequences/NN/velodyne)"
-    if any(root.glob("*.bag")):
-        return "a folder of ROS 1 bags"
-    if any(root.glob("*.mcap")):
-        return "a folder of MCAP files (a dataset keeps them under sequences/ beside dataset.yaml)"
     return None
 
 
