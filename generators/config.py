@@ -226,6 +226,8 @@ def _fits_the_field(s: SceneConfig) -> tuple[str, str] | None:
 
 def _sequence_count(c: GeneratorConfig) -> tuple[str, str] | None:
     n = sum(g.count for g in c.groups)
+    if c.groups and n == 0:
+        return ("groups", "ask for no sequences (every count is 0): the dataset would be empty")
     if n > MAX_SEQUENCES:
         return ("groups", f"ask for {n} sequences; a dataset holds at most {MAX_SEQUENCES} (its "
                 "manifest lists every one and is read whole on every open): split them over "

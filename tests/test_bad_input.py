@@ -40,6 +40,7 @@ YAML_CASES = [
     ("no room", "scene: {sensor_clearance_m: 40.0}", "scene.sensor_clearance_m (40 m) leaves no room in a 50 m field"),
     ("huge", "groups: [{name: scene, count: 2000000}]", "ask for 2000000 sequences; a dataset holds at most 100000"),
     ("train fraction", "train_fraction: 1.5", "train_fraction must be in [0, 1], got 1.5"),
+    ("nothing", "groups: [{name: scene, count: 0}]", "groups ask for no sequences (every count is 0)"),
 ]
 
 
@@ -208,3 +209,32 @@ def test_lazily_spawned_sequence_seeds_are_the_spawned_ones():
     spawned = np.random.SeedSequence(11).spawn(6)
     for i, want in enumerate(spawned):
         assert sequence_seed(cfg, i).generate_state(4).tolist() == want.generate_state(4).tolist()
+
+
+def test_a_large_dataset_starts_writing_before_it_is_planned_whole(tmp_path, monkeypatch):
+    """100 000 sequences: the first is written after planning one job, not all of them."""
+    from skyscan.generators import dataset as gd
+    from skyscan.generators.presets import resolve
+
+    cfg_path = tmp_path / "big.yaml"
+    cfg_path.write_text("preset: tiny\ngroups:\n  - {name: scene, scenario: static, count: 100000}\n")
+    cfg, preset = resolve(cfg_path)
+    planned = []
+    real_plan = gd.iter_plan
+
+    def counting_plan(c):
+        for item in real_plan(c):
+            planned.append(item[0])
+            yield item
+
+    class FirstJob(Exception):
+        pass
+
+    def first_job(job):
+        raise FirstJob(job.sequence_id)
+
+    monkeypatch.setattr(gd, "iter_plan", counting_plan)
+    monkeypatch.setattr(gd, "write_job", first_job)
+    with pytest.raises(FirstJob, match="scene-00000"):
+        gd.generate_dataset(cfg, tmp_path / "out", preset=preset, workers=1)
+    assert planned == ["scene-00000"]
