@@ -21,9 +21,9 @@ from .lean import MAGIC, ChunkError, CrcError, LeanSummary, iter_chunk_messages,
     read_summary
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest, missing_sequence
 from .topics import (
+    BOXES_TOPIC,
     CONFIG_ATTACHMENT,
     METADATA_NAME,
-    BOXES_TOPIC,
     OBJECTS_TOPIC,
     POINTS_TOPIC,
     REQUIRED_TOPICS,
