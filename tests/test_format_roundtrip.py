@@ -135,6 +135,7 @@ def test_lean_chunk_reader_matches_the_mcap_reader(tmp_path: Path):
         assert lean.schemas == {i: (s.name, s.encoding) for i, s in summary.schemas.items()}
         assert lean.message_counts == summary.statistics.channel_message_counts
         assert lean.metadata == {m.name: (m.offset, m.length) for m in summary.metadata_indexes}
+        assert lean.attachments == {a.name: (a.offset, a.length) for a in summary.attachment_indexes}
         got = [(cid, t, bytes(d)) for cid, t, d in iter_chunk_messages(f, lean.chunks)]
         assert got == want
         (idx,) = summary.metadata_indexes

@@ -110,6 +110,16 @@ def test_a_flipped_byte_in_the_summary_is_caught_on_opening(dataset: Path):
         SequenceReader(path)
 
 
+def test_a_flipped_byte_in_the_config_attachment_is_caught(dataset: Path):
+    path = dataset / "sequences" / "seq000.mcap"
+    _flip(path, path.read_bytes().index(b"handmade: true") + 3)
+    with SequenceReader(path) as r:
+        with pytest.raises(CorruptFileError, match=r"seq000.mcap: attachment 'config.yaml' \(at byte \d+\): CRC"):
+            r.config_yaml()
+    report = validate_dataset(dataset)
+    assert any("attachment 'config.yaml'" in p for p in report.problems)
+
+
 def _foreign(path: Path, schema=("sensor_msgs/msg/PointCloud2", "ros2msg"), message_encoding="cdr",
              topics=("/lidar/points", "/labels/boxes", "/labels/objects", "/tf")) -> None:
     """An MCAP with skyscan's topic names (and even its metadata record) but other schemas."""

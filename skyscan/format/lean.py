@@ -31,6 +31,7 @@ MAGIC = b"\x89MCAP0\r\n"
 
 _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x02, 0x03, 0x04, 0x05, 0x06
 _OP_CHUNK_INDEX, _OP_STATISTICS, _OP_METADATA, _OP_METADATA_INDEX = 0x08, 0x0B, 0x0C, 0x0D
+_OP_ATTACHMENT, _OP_ATTACHMENT_INDEX = 0x09, 0x0A
 _RECORD = struct.Struct("<BQ")  # opcode, content length
 _CHUNK = struct.Struct("<QQQII")  # start time, end time, uncompressed size, crc, compression length
 _MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
@@ -140,6 +141,23 @@ def read_metadata(f: BinaryIO, offset: int, length: int) -> tuple[str, dict[str,
     return name, out
 
 
+def read_attachment(f: BinaryIO, offset: int, length: int) -> tuple[str, bytes]:
+    """(name, data) of the Attachment record at ``offset``, its CRC checked where one was written."""
+    raw = _record(f, offset, length, _OP_ATTACHMENT, "attachment")
+    name, pos = _string(raw, _RECORD.size + 16)  # after log time and create time
+    _, pos = _string(raw, pos)  # media type
+    (dlen,) = _U64.unpack_from(raw, pos)
+    data = raw[pos + 8:pos + 8 + dlen]
+    (crc,) = _U32.unpack_from(raw, pos + 8 + dlen)
+    if crc != 0:
+        got = crc32(memoryview(raw)[_RECORD.size:pos + 8 + dlen])  # every field before the CRC
+        if got != crc:
+            raise CrcError(f"attachment {name!r} (at byte {offset}): CRC mismatch (recorded "
+                           f"{crc:08x}, computed {got:08x}); the file's bytes changed after it was "
+                           "written")
+    return name, data
+
+
 @dataclass
 class LeanSummary:
     """What skyscan needs of an MCAP summary section.
@@ -152,6 +170,7 @@ class LeanSummary:
     message_counts : dict of channel id to message count
     chunks : list of (chunk record offset, chunk record length), in file order
     metadata : dict of metadata name to (record offset, record length)
+    attachments : dict of attachment name to (record offset, record length)
     """
 
     schemas: dict[int, tuple[str, str]] = field(default_factory=dict)
@@ -160,6 +179,7 @@ class LeanSummary:
     message_counts: dict[int, int] = field(default_factory=dict)
     chunks: list[tuple[int, int]] = field(default_factory=list)
     metadata: dict[str, tuple[int, int]] = field(default_factory=dict)
+    attachments: dict[str, tuple[int, int]] = field(default_factory=dict)
 
 
 def read_summary(f: BinaryIO) -> LeanSummary | None:
@@ -226,6 +246,10 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
             offset, mlen = struct.unpack_from("<QQ", buf, p)
             name, _ = _string(buf, p + 16)
             out.metadata[name] = (offset, mlen)
+        elif op == _OP_ATTACHMENT_INDEX:
+            offset, alen = struct.unpack_from("<QQ", buf, p)
+            name, _ = _string(buf, p + 40)  # after log time, create time and data size
+            out.attachments[name] = (offset, alen)
         pos = nxt
     if pos != len(buf):
         raise ChunkError("summary section does not end on a record boundary")

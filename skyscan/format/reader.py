@@ -17,8 +17,8 @@ from ..errors import ChecksumError, CorruptFileError, FormatError, ManifestError
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
 from .atomic import checksum_problem
-from .lean import MAGIC, ChunkError, CrcError, LeanSummary, iter_chunk_messages, read_metadata, \
-    read_summary
+from .lean import MAGIC, ChunkError, CrcError, LeanSummary, iter_chunk_messages, read_attachment, \
+    read_metadata, read_summary
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest, missing_sequence
 from .topics import (
     BOXES_TOPIC,
@@ -169,6 +169,7 @@ class SequenceReader:
             message_counts=dict(stats.channel_message_counts) if stats else {},
             chunks=sorted((c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes),
             metadata={m.name: (m.offset, m.length) for m in summary.metadata_indexes},
+            attachments={a.name: (a.offset, a.length) for a in summary.attachment_indexes},
         )
 
     def _mcap(self) -> SeekingReader:
@@ -187,10 +188,18 @@ class SequenceReader:
         self.close()
 
     def config_yaml(self) -> str:
-        """The resolved config attached to the file."""
-        for a in self._mcap().iter_attachments():
-            if a.name == CONFIG_ATTACHMENT:
-                return a.data.decode()
+        """The resolved config attached to the file (its CRC checked)."""
+        try:
+            if CONFIG_ATTACHMENT in self._summary.attachments:
+                _, data = read_attachment(self._file, *self._summary.attachments[CONFIG_ATTACHMENT])
+                return data.decode()
+            for a in self._mcap().iter_attachments():  # no attachment index: the linear walk
+                if a.name == CONFIG_ATTACHMENT:
+                    return a.data.decode()
+        except CrcError as e:
+            raise CorruptFileError(f"{self.path}: {e}") from None
+        except (ChunkError, McapError, struct.error, UnicodeDecodeError) as e:
+            raise FormatError(f"{self.path}: {CONFIG_ATTACHMENT} attachment unreadable ({e})") from None
         raise FormatError(f"{self.path}: no {CONFIG_ATTACHMENT} attachment")
 
     def _iter_messages(self, channels: dict[int, str]) -> Iterator[tuple[str, int, memoryview]]:

@@ -61,6 +61,7 @@ def validate_dataset(root: Path, checksums: bool = False) -> ValidationReport:
                 if uneven:
                     report.problems.append(f"{path}: topics have unequal message counts {uneven}")
                 found, points = r.verify()
+                r.config_yaml()  # the attachment's CRC
                 unsummarised = {t: n for t, n in found.items() if n != r.topic_counts[t]}
                 if unsummarised:
                     report.problems.append(f"{path}: the chunks hold {unsummarised} messages, the "
