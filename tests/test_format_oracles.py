@@ -83,6 +83,8 @@ def _resave_without_last(src: Path, dst: Path, topic: str) -> None:
                 w.add_message(ch.id, m.log_time, m.data, m.publish_time)
         for meta in reader.iter_metadata():
             w.add_metadata(meta.name, meta.metadata)
+        for a in reader.iter_attachments():
+            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
         w.finish()
 
 

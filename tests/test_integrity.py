@@ -38,6 +38,8 @@ def _resave(src: Path, dst: Path, compression: str = "none", replace=None) -> No
             w.add_message(ch.id, m.log_time, data, m.publish_time)
         for meta in reader.iter_metadata():
             w.add_metadata(meta.name, meta.metadata)
+        for a in reader.iter_attachments():
+            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
         w.finish()
 
 
@@ -116,8 +118,22 @@ def test_a_flipped_byte_in_the_config_attachment_is_caught(dataset: Path):
     with SequenceReader(path) as r:
         with pytest.raises(CorruptFileError, match=r"seq000.mcap: attachment 'config.yaml' \(at byte \d+\): CRC"):
             r.config_yaml()
+    report = validate_dataset(dataset)  # the data section's CRC, which covers it, says so first
+    assert any("seq000.mcap: data section: CRC mismatch" in p for p in report.problems)
+
+
+def test_a_flipped_byte_in_the_metadata_record_is_caught_by_validate(dataset: Path):
+    """The metadata record sits outside every chunk: the data section's CRC covers it."""
+    path = dataset / "sequences" / "seq000.mcap"
+    with open(path, "rb") as f:  # the mcap package's reading of the DataEnd record: a CRC is there
+        summary_start = struct.unpack("<Q", path.read_bytes()[-8 - 20:-8 - 12])[0]
+        f.seek(summary_start - 4)
+        assert struct.unpack("<I", f.read(4))[0] != 0
+    _flip(path, path.read_bytes().index(b"handmade") + 1)  # the metadata's preset: still opens
+    with SequenceReader(path) as r:
+        assert r.info.preset != "handmade"
     report = validate_dataset(dataset)
-    assert any("attachment 'config.yaml'" in p for p in report.problems)
+    assert any("seq000.mcap: data section: CRC mismatch" in p for p in report.problems), report.problems
 
 
 def _foreign(path: Path, schema=("sensor_msgs/msg/PointCloud2", "ros2msg"), message_encoding="cdr",
@@ -164,6 +180,8 @@ def test_the_right_schema_name_with_another_message_encoding_is_refused(tmp_path
             w.add_message(ch.id, m.log_time, m.data, m.publish_time)
         for meta in reader.iter_metadata():
             w.add_metadata(meta.name, meta.metadata)
+        for a in reader.iter_attachments():
+            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
         w.finish()
     with pytest.raises(SchemaError, match=r"cbor.mcap: topic /labels/objects .* messages in 'cbor'"):
         SequenceReader(dst)

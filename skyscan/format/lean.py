@@ -31,7 +31,7 @@ MAGIC = b"\x89MCAP0\r\n"
 
 _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x02, 0x03, 0x04, 0x05, 0x06
 _OP_CHUNK_INDEX, _OP_STATISTICS, _OP_METADATA, _OP_METADATA_INDEX = 0x08, 0x0B, 0x0C, 0x0D
-_OP_ATTACHMENT, _OP_ATTACHMENT_INDEX = 0x09, 0x0A
+_OP_ATTACHMENT, _OP_ATTACHMENT_INDEX, _OP_DATA_END = 0x09, 0x0A, 0x0F
 _RECORD = struct.Struct("<BQ")  # opcode, content length
 _CHUNK = struct.Struct("<QQQII")  # start time, end time, uncompressed size, crc, compression length
 _MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
@@ -158,6 +158,32 @@ def read_attachment(f: BinaryIO, offset: int, length: int) -> tuple[str, bytes]:
     return name, data
 
 
+def check_data_section(f: BinaryIO, summary_start: int, block: int = 1 << 22) -> None:
+    """Check the data section's CRC (every byte from the magic to the DataEnd record, which sits
+    just before the summary) where the writer recorded one; :class:`CrcError` if it differs."""
+    end = summary_start - (_RECORD.size + 4)
+    if end < len(MAGIC):
+        return
+    f.seek(end)
+    rec = f.read(_RECORD.size + 4)
+    if rec[0] != _OP_DATA_END:
+        raise ChunkError(f"no DataEnd record before the summary (byte {end})")
+    (crc,) = _U32.unpack_from(rec, _RECORD.size)
+    if crc == 0:
+        return
+    f.seek(0)
+    got, left = 0, end
+    while left > 0:
+        buf = f.read(min(block, left))
+        if not buf:
+            raise ChunkError("data section cut short")
+        got = crc32(buf, got)
+        left -= len(buf)
+    if got != crc:
+        raise CrcError(f"data section: CRC mismatch (recorded {crc:08x}, computed {got:08x}); the "
+                       "file's bytes changed after it was written")
+
+
 @dataclass
 class LeanSummary:
     """What skyscan needs of an MCAP summary section.
@@ -171,6 +197,8 @@ class LeanSummary:
     chunks : list of (chunk record offset, chunk record length), in file order
     metadata : dict of metadata name to (record offset, record length)
     attachments : dict of attachment name to (record offset, record length)
+    summary_start : int
+        Byte offset of the summary section (0 if unknown).
     """
 
     schemas: dict[int, tuple[str, str]] = field(default_factory=dict)
@@ -180,6 +208,7 @@ class LeanSummary:
     chunks: list[tuple[int, int]] = field(default_factory=list)
     metadata: dict[str, tuple[int, int]] = field(default_factory=dict)
     attachments: dict[str, tuple[int, int]] = field(default_factory=dict)
+    summary_start: int = 0
 
 
 def read_summary(f: BinaryIO) -> LeanSummary | None:
@@ -216,7 +245,7 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
             raise CrcError(f"summary section: CRC mismatch (recorded {crc:08x}, computed {got:08x}); "
                            "the file's bytes changed after it was written")
     buf = whole[:(offsets_start or footer_start) - summary_start]
-    out = LeanSummary()
+    out = LeanSummary(summary_start=summary_start)
     pos = 0
     while pos < len(buf):
         op, length = _RECORD.unpack_from(buf, pos)

@@ -17,8 +17,8 @@ from ..errors import ChecksumError, CorruptFileError, FormatError, ManifestError
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
 from .atomic import checksum_problem
-from .lean import MAGIC, ChunkError, CrcError, LeanSummary, iter_chunk_messages, read_attachment, \
-    read_metadata, read_summary
+from .lean import MAGIC, ChunkError, CrcError, LeanSummary, check_data_section, iter_chunk_messages, \
+    read_attachment, read_metadata, read_summary
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest, missing_sequence
 from .topics import (
     BOXES_TOPIC,
@@ -251,8 +251,8 @@ class SequenceReader:
                 raise FormatError(f"{self.path}: labels at {t} ns do not decode ({e})") from None
 
     def verify(self) -> tuple[dict[str, int], int]:
-        """Read the whole file: every chunk's CRC, and every message of every required topic
-        decoded, in increasing time on each topic.
+        """Read the whole file: the data section's CRC, every chunk's CRC, and every message of
+        every required topic decoded, in increasing time on each topic.
 
         Returns
         -------
@@ -260,6 +260,13 @@ class SequenceReader:
         points : int
             Points over all frames.
         """
+        try:  # the CRC over the records outside chunks too (the metadata record)
+            if self._summary.summary_start:
+                check_data_section(self._file, self._summary.summary_start)
+        except CrcError as e:
+            raise CorruptFileError(f"{self.path}: {e}") from None
+        except (ChunkError, struct.error) as e:
+            raise FormatError(f"{self.path}: corrupt MCAP data ({e})") from None
         counts = dict.fromkeys(REQUIRED_TOPICS, 0)
         last = dict.fromkeys(REQUIRED_TOPICS, -1)
         points = 0

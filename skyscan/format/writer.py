@@ -68,7 +68,9 @@ class SequenceWriter:
     def __enter__(self) -> "SequenceWriter":
         self._tmp = temp_path(self.path)
         self._file = open(self._tmp, "wb")
-        self._mcap = Writer(self._file, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
+        # chunk CRCs (the default) and the data section's CRC, so the metadata record has one too
+        self._mcap = Writer(self._file, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD,
+                            enable_data_crcs=True)
         self._mcap.start(profile="", library=f"skyscan {self.info.skyscan_version}")
         self._channels = {}
         for topic, cls in PROTO_SCHEMAS.items():
