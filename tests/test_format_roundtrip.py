@@ -185,3 +185,25 @@ def test_files_rewritten_by_other_tools_still_read(tmp_path: Path, dataset: Path
     assert len(got) == len(want) == 3
     for g, w_ in zip(got, want, strict=True):
         assert g.points.equals(w_.points) and g.objects == w_.objects
+
+
+def test_labels_decode_exactly_with_the_fast_json_parser():
+    """The labels' parser (orjson where installed) gives back every float exactly, edge cases too."""
+    import json
+    import math
+
+    from skyscan.format.codec import decode_objects, encode_objects
+    from skyscan.frame import ObjectLabel
+
+    awkward = [0.1 + 0.2, 1e-300, 5e-324, 1.7976931348623157e308, -0.0, 2.0**-1074 * 3, 123456.789e-17,
+               -9.999999999999999e22, 1 / 3]
+    labels = tuple(
+        ObjectLabel(track_id=i + 1, class_id=1, center=(v, -v, 1.5), size=(v, 1.0, 2.0),
+                    orientation=(0.0, 0.0, v, 1.0), velocity=(v, 0.0, -v), t_offset_ns=i,
+                    num_points=i, visible=bool(i % 2))
+        for i, v in enumerate(awkward))
+    data = encode_objects(labels, 5)
+    got = decode_objects(data)
+    assert got == labels
+    assert got == tuple(ObjectLabel.from_json(o) for o in json.loads(data)["objects"])
+    assert math.copysign(1.0, got[4].center[0]) == -1.0  # -0.0 keeps its sign

@@ -8,6 +8,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
+
+try:  # ~10x faster than json.loads on a frame's labels (equal results); they dominate decoding
+    from orjson import loads as _loads
+except ImportError:  # a platform without an orjson wheel: the standard library, slower
+    _loads = json.loads
 from foxglove_schemas_protobuf.Color_pb2 import Color
 from foxglove_schemas_protobuf.CubePrimitive_pb2 import CubePrimitive
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
@@ -145,5 +150,5 @@ def encode_objects(objects: tuple[ObjectLabel, ...], timestamp_ns: int) -> bytes
 
 def decode_objects(data: bytes) -> tuple[ObjectLabel, ...]:
     """Object labels from a ``skyscan.ObjectLabels`` JSON message."""
-    doc = json.loads(bytes(data))
+    doc = _loads(bytes(data))
     return tuple(ObjectLabel.from_json(o) for o in doc["objects"])
