@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -170,6 +171,9 @@ def main(argv: list[str] | None = None) -> int:
             traceback.print_exc()
         print(f"skyscan {args.command}: error: {e}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # `skyscan info DS | head`: the reader left, nothing to report
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except OSError as e:  # one that no layer below turned into a SkyscanError
         if args.verbose:
             traceback.print_exc()
