@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -35,11 +36,14 @@ def _cmd_methods(args: argparse.Namespace) -> int:
     from skyscan.registry import methods
 
     regs = methods.registrations()
+    problems = methods.problems()
     if not regs:
         print("no methods registered")
     for r in regs:
         print(f"{r.name:<24} {r.source}")
-    return 0
+    for problem in problems.values():  # the others are listed all the same
+        print(f"skyscan methods: error: {problem}", file=sys.stderr)
+    return 1 if problems else 0
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
@@ -103,7 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--print-config", action="store_true",
                    help="print the complete resolved config and the plan, write nothing")
     g.add_argument("--seed", type=int, default=None, help="root seed (default: the config's)")
-    g.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    g.add_argument("--workers", type=int, default=None,
+                   help="worker processes, >= 1 (default: one per core)")
     g.add_argument("--executor", choices=["local", "ray"], default="local")
     g.add_argument("--address", default=None, help="Ray cluster address (with --executor ray)")
     mode = g.add_mutually_exclusive_group()
@@ -202,6 +207,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.verbose:
             traceback.print_exc()
         print(f"skyscan {args.command}: error: {e}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # `skyscan info DS | head`: the reader left, nothing to report
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    except OSError as e:  # one that no layer below turned into a SkyscanError
+        if args.verbose:
+            traceback.print_exc()
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"skyscan {args.command}: error: {where}{e.strerror or e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"skyscan {args.command}: interrupted", file=sys.stderr)

@@ -15,7 +15,6 @@ means none was written, as the MCAP specification says).
 from __future__ import annotations
 
 import struct
-import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import BinaryIO
@@ -23,10 +22,16 @@ from typing import BinaryIO
 import lz4.frame
 import zstandard
 
+try:  # ISA-L's CRC-32 gives zlib.crc32's values ~50x faster: checking a chunk costs ~2 us, not ~90
+    from isal.isal_zlib import crc32
+except ImportError:  # a platform without an isal wheel: the same check, slower
+    from zlib import crc32
+
 MAGIC = b"\x89MCAP0\r\n"
 
 _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x02, 0x03, 0x04, 0x05, 0x06
 _OP_CHUNK_INDEX, _OP_STATISTICS, _OP_METADATA, _OP_METADATA_INDEX = 0x08, 0x0B, 0x0C, 0x0D
+_OP_ATTACHMENT, _OP_ATTACHMENT_INDEX, _OP_DATA_END = 0x09, 0x0A, 0x0F
 _RECORD = struct.Struct("<BQ")  # opcode, content length
 _CHUNK = struct.Struct("<QQQII")  # start time, end time, uncompressed size, crc, compression length
 _MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
@@ -115,7 +120,7 @@ def _chunk_records(f: BinaryIO, start: int, length: int, what: str) -> bytes:
     if len(data) != size:
         raise ChunkError(f"{what}: {len(data)} bytes uncompressed, its header says {size}")
     if crc != 0:
-        got = zlib.crc32(data)
+        got = crc32(data)
         if got != crc:
             raise CrcError(f"{what}: CRC mismatch (recorded {crc:08x}, computed {got:08x}); the "
                            "file's bytes changed after it was written")
@@ -136,6 +141,49 @@ def read_metadata(f: BinaryIO, offset: int, length: int) -> tuple[str, dict[str,
     return name, out
 
 
+def read_attachment(f: BinaryIO, offset: int, length: int) -> tuple[str, bytes]:
+    """(name, data) of the Attachment record at ``offset``, its CRC checked where one was written."""
+    raw = _record(f, offset, length, _OP_ATTACHMENT, "attachment")
+    name, pos = _string(raw, _RECORD.size + 16)  # after log time and create time
+    _, pos = _string(raw, pos)  # media type
+    (dlen,) = _U64.unpack_from(raw, pos)
+    data = raw[pos + 8:pos + 8 + dlen]
+    (crc,) = _U32.unpack_from(raw, pos + 8 + dlen)
+    if crc != 0:
+        got = crc32(memoryview(raw)[_RECORD.size:pos + 8 + dlen])  # every field before the CRC
+        if got != crc:
+            raise CrcError(f"attachment {name!r} (at byte {offset}): CRC mismatch (recorded "
+                           f"{crc:08x}, computed {got:08x}); the file's bytes changed after it was "
+                           "written")
+    return name, data
+
+
+def check_data_section(f: BinaryIO, summary_start: int, block: int = 1 << 22) -> None:
+    """Check the data section's CRC (every byte from the magic to the DataEnd record, which sits
+    just before the summary) where the writer recorded one; :class:`CrcError` if it differs."""
+    end = summary_start - (_RECORD.size + 4)
+    if end < len(MAGIC):
+        return
+    f.seek(end)
+    rec = f.read(_RECORD.size + 4)
+    if rec[0] != _OP_DATA_END:
+        raise ChunkError(f"no DataEnd record before the summary (byte {end})")
+    (crc,) = _U32.unpack_from(rec, _RECORD.size)
+    if crc == 0:
+        return
+    f.seek(0)
+    got, left = 0, end
+    while left > 0:
+        buf = f.read(min(block, left))
+        if not buf:
+            raise ChunkError("data section cut short")
+        got = crc32(buf, got)
+        left -= len(buf)
+    if got != crc:
+        raise CrcError(f"data section: CRC mismatch (recorded {crc:08x}, computed {got:08x}); the "
+                       "file's bytes changed after it was written")
+
+
 @dataclass
 class LeanSummary:
     """What skyscan needs of an MCAP summary section.
@@ -149,6 +197,9 @@ class LeanSummary:
     chunks : list of (chunk record offset, chunk record length), in file order
     metadata : dict of metadata name to (record offset, record length)
     message_indexes : dict of chunk record offset to {channel id: offset of its MessageIndex record}
+    attachments : dict of attachment name to (record offset, record length)
+    summary_start : int
+        Byte offset of the summary section (0 if unknown).
     """
 
     schemas: dict[int, tuple[str, str]] = field(default_factory=dict)
@@ -158,6 +209,8 @@ class LeanSummary:
     chunks: list[tuple[int, int]] = field(default_factory=list)
     metadata: dict[str, tuple[int, int]] = field(default_factory=dict)
     message_indexes: dict[int, dict[int, int]] = field(default_factory=dict)
+    attachments: dict[str, tuple[int, int]] = field(default_factory=dict)
+    summary_start: int = 0
 
 
 def read_summary(f: BinaryIO) -> LeanSummary | None:
@@ -189,12 +242,12 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
     whole = f.read(footer_start - summary_start)
     if crc != 0:
         # the CRC covers the summary section (with its offsets) and the footer up to the CRC itself
-        got = zlib.crc32(tail[:_RECORD.size + 16], zlib.crc32(whole))
+        got = crc32(tail[:_RECORD.size + 16], crc32(whole))
         if got != crc:
             raise CrcError(f"summary section: CRC mismatch (recorded {crc:08x}, computed {got:08x}); "
                            "the file's bytes changed after it was written")
     buf = whole[:(offsets_start or footer_start) - summary_start]
-    out = LeanSummary()
+    out = LeanSummary(summary_start=summary_start)
     pos = 0
     while pos < len(buf):
         op, length = _RECORD.unpack_from(buf, pos)
@@ -226,6 +279,10 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
             offset, mlen = struct.unpack_from("<QQ", buf, p)
             name, _ = _string(buf, p + 16)
             out.metadata[name] = (offset, mlen)
+        elif op == _OP_ATTACHMENT_INDEX:
+            offset, alen = struct.unpack_from("<QQ", buf, p)
+            name, _ = _string(buf, p + 40)  # after log time, create time and data size
+            out.attachments[name] = (offset, alen)
         pos = nxt
     if pos != len(buf):
         raise ChunkError("summary section does not end on a record boundary")
