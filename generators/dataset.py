@@ -71,9 +71,11 @@ def iter_start_times(cfg: GeneratorConfig) -> Iterator[int]:
     """First sweep time of every sequence in plan order (ns): each starts on a whole second, at
     least one second after the previous one ends, so sequences never overlap in time."""
     t = EPOCH_NS
-    for _, g in iter_plan(cfg):
-        yield t
-        t += (-(-g.frames * frame_period_ns(g) // 1_000_000_000) + 1) * 1_000_000_000
+    for g in cfg.groups:
+        step = (-(-g.frames * frame_period_ns(g) // 1_000_000_000) + 1) * 1_000_000_000
+        for _ in range(g.count):
+            yield t
+            t += step
 
 
 def datasheet(cfg: GeneratorConfig) -> dict[str, str]:
