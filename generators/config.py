@@ -113,7 +113,14 @@ class MotionConfig:
     drone altitudes (``canopy_pass`` flies at canopy centre height, ``range_sweep`` level with the
     sensor). ``drones``: how many drones cross (``crossing``). ``canopy_offset``: where the path
     cuts the canopy, as a fraction of its radius from the trunk axis (0.6-0.9 = the edge).
-    ``jitter_mps2``: the random accelerations that make "nearly constant" velocity.
+    Flights (``linear``, ``maneuver``) stay inside the field and their altitude band at every
+    instant (:mod:`skyscan.generators.motion`): ``linear`` is nearly constant velocity, its
+    deviation from the mean an Ornstein-Uhlenbeck process reverting at ``ou_theta_per_s`` with a
+    stationary standard deviation of ``ou_sigma_mps`` per horizontal axis (``ou_sigma_climb_mps``
+    vertically) and its altitude reverting to the start at ``altitude_reversion_per_s``; at the
+    field's edge it turns back at ``turn_accel_mps2``. ``maneuver`` climbs at ``climb_mps``.
+    Either brakes at ``brake_accel_mps2`` (horizontal; half that vertically) where it must, and
+    accelerates at no more than ``max_accel_mps2`` per axis.
     """
 
     speed_mps: tuple[float, float] = (4.0, 12.0)
@@ -123,7 +130,14 @@ class MotionConfig:
     crossing_altitude_gap_m: float = 1.2
     canopy_offset: tuple[float, float] = (0.3, 0.7)
     turn_rate_dps: tuple[float, float] = (20.0, 60.0)
-    jitter_mps2: float = 0.3
+    ou_theta_per_s: float = 0.5
+    ou_sigma_mps: float = 0.3
+    ou_sigma_climb_mps: float = 0.1
+    altitude_reversion_per_s: float = 0.3
+    turn_accel_mps2: float = 3.0
+    brake_accel_mps2: float = 6.0
+    max_accel_mps2: float = 8.0
+    climb_mps: tuple[float, float] = (0.5, 1.5)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from skyscan.taxonomy import DRONE_ID
 from . import meshes
 from .config import SceneConfig
 from .meshes import ObjectMesh
-from .scene import Body, SceneObject, boxes_overlap
+from .scene import Body, SceneObject
 from .trajectories import static
 
 
@@ -69,19 +69,62 @@ def object_meshes(rng: np.random.Generator, cfg: SceneConfig, drones: bool = Tru
     return out
 
 
+#: Spacing (s) of the instants at which moving objects are checked against each other; the check
+#: covers the union of the boxes at consecutive instants, so it holds between them too.
+CHECK_STEP_S = 0.002
+
+
+def check_times(duration_s: float, step_s: float = CHECK_STEP_S) -> np.ndarray:
+    """Instants 0 .. ``duration_s`` (included) at most ``step_s`` apart."""
+    n = max(int(np.ceil(duration_s / step_s)), 1)
+    return np.linspace(0.0, duration_s, n + 1)
+
+
+def boxes_over_time(obj: SceneObject, times: np.ndarray) -> np.ndarray:
+    """(T, 2, 3) world bounds of ``obj`` over each interval between consecutive ``times``.
+
+    Each row is the union of the boxes at two consecutive instants (a static object: one row).
+    Over an interval of a few milliseconds an object moves by far less than a millimetre off the
+    line between its two end poses, so a margin kept between these rows is kept at every instant,
+    the firing times of every sweep included.
+    """
+    if not obj.moving:
+        return obj.world_bounds(0.0)[None]
+    lo, hi = obj.scale * obj.mesh.bounds
+    centre, half = (lo + hi) / 2, (hi - lo) / 2
+    pos, yaw, _ = obj.trajectory.state(times)
+    c, s = np.cos(yaw), np.sin(yaw)
+    mid = pos + np.stack([c * centre[0] - s * centre[1], s * centre[0] + c * centre[1],
+                          np.full_like(c, centre[2])], axis=1)
+    ext = np.stack([np.abs(c) * half[0] + np.abs(s) * half[1], np.abs(s) * half[0] + np.abs(c) * half[1],
+                    np.full_like(c, half[2])], axis=1)
+    b = np.stack([mid - ext, mid + ext], axis=1)
+    if len(b) == 1:
+        return b
+    return np.stack([np.minimum(b[:-1, 0], b[1:, 0]), np.maximum(b[:-1, 1], b[1:, 1])], axis=1)
+
+
+def keeps_clear(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
+    """Whether boxes ``a`` and ``b`` ((T, 2, 3) or (1, 2, 3), row by row) are at least ``margin``
+    apart along some axis in every row (see :func:`boxes_overlap`)."""
+    gap = np.maximum(b[:, 0] - a[:, 1], a[:, 0] - b[:, 1])  # (T, 3): > 0 = separated on that axis
+    return bool(np.all(gap.max(axis=1) >= margin))
+
+
 def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
           fixed: list[SceneObject] = (), first_track_id: int = 1,
           sweep_times: np.ndarray | None = None) -> list[SceneObject]:
     """Place ``bodies`` uniformly over the field, none within ``margin_m`` of another.
 
     Ground objects stand on z = 0; drones hover at an altitude from ``drone_altitude_m``. Objects
-    in ``fixed`` (for example a scenario's moving drones) are obstacles too, over their swept
-    bounds at ``sweep_times``. Each object gets ``max_tries`` draws; if one cannot be placed, a
-    :class:`LayoutError` says which and why.
+    in ``fixed`` (for example a scenario's moving drones) are obstacles too, at every instant of
+    ``sweep_times`` (the sequence's start and end: checked every :data:`CHECK_STEP_S` between
+    them). Each object gets ``max_tries`` draws; if one cannot be placed, a :class:`LayoutError`
+    says which and why.
     """
     half = cfg.field_size_m / 2
-    times = np.array([0.0]) if sweep_times is None else np.asarray(sweep_times)
-    taken = [o.world_bounds(times) for o in fixed]
+    times = check_times(float(np.max(sweep_times)) if sweep_times is not None else 0.0)
+    taken = [boxes_over_time(o, times) for o in fixed]
     placed: list[SceneObject] = []
     for i, (mesh, scale) in enumerate(bodies):
         lo, hi = scale * mesh.bounds
@@ -97,8 +140,8 @@ def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
             z = float(rng.uniform(*cfg.drone_altitude_m)) if is_drone else 0.0
             obj = SceneObject(first_track_id + i, mesh, static((xy[0], xy[1], z), rng.uniform(0, 2 * np.pi)),
                               scale)
-            bounds = obj.world_bounds(0.0)
-            if not any(boxes_overlap(bounds, b, cfg.margin_m) for b in taken):
+            bounds = obj.world_bounds(0.0)[None]
+            if all(keeps_clear(bounds, b, cfg.margin_m) for b in taken):
                 placed.append(obj)
                 taken.append(bounds)
                 break

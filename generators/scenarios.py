@@ -1,62 +1,28 @@
-"""Scenarios: which objects a sequence has and how its drones move."""
+"""Scenarios: which objects a sequence has and how its drones move.
+
+The drones of a scenario keep ``scene.margin_m`` from each other and ``scene.sensor_clearance_m``
+from the sensor at every instant (checked every few milliseconds over the whole sequence), and
+``linear`` and ``maneuver`` flights stay inside the field and their altitude band
+(:mod:`.motion`). The one designed exception is ``canopy_pass``, whose drone flies through the
+edge of its tree's canopy (the paper's occlusion case).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from skyscan.errors import LayoutError
+
 from .config import GroupConfig, MotionConfig
-from .layout import object_meshes, place, random_drone, random_tree_mesh
-from .scene import SceneObject
-from .trajectories import Segment, Trajectory, linear, static
+from .layout import boxes_over_time, check_times, keeps_clear, object_meshes, place, random_drone, random_tree_mesh
+from .motion import FlightBox, fly, maneuver_command, ou_command
+from .scene import Body, SceneObject
+from .trajectories import linear, static
 
-
-def _jitter(rng: np.random.Generator, m: MotionConfig, duration_s: float) -> tuple[Segment, ...]:
-    """1-s segments of small random acceleration: nearly constant velocity."""
-    n = int(np.ceil(duration_s)) + 1
-    j = m.jitter_mps2
-    return tuple(Segment(1.0, float(rng.normal(0, j)), float(rng.normal(0, j / 10)),
-                         float(rng.normal(0, j / 3))) for _ in range(n))
-
-
-def _maneuvers(rng: np.random.Generator, m: MotionConfig, duration_s: float, speed_mps: float,
-               altitude_m: float, altitude_range: tuple[float, float]) -> tuple[Segment, ...]:
-    """A random programme of straight legs, turns, speed changes and climbs.
-
-    Speed changes keep the speed within half the lowest and 1.5 times the highest of
-    ``speed_mps``; a climb accelerates for half its duration and decelerates for the other half,
-    changing the altitude by ``a (d / 2) ** 2``, with its sign chosen to stay in ``altitude_range``.
-    """
-    segs, t, z, v = [], 0.0, altitude_m, speed_mps
-    v_lo, v_hi = 0.5 * m.speed_mps[0], 1.5 * m.speed_mps[1]
-    while t < duration_s + 1:
-        kind = rng.choice(["straight", "turn", "speed", "climb"])
-        d = float(rng.uniform(0.8, 2.0))
-        if kind == "straight":
-            segs.append(Segment(d))
-        elif kind == "turn":
-            rate = np.deg2rad(rng.uniform(*m.turn_rate_dps)) * rng.choice([-1, 1])
-            segs.append(Segment(d, turn_rate_rps=float(rate)))
-        elif kind == "speed":
-            a = float(rng.uniform(1, 3) * rng.choice([-1, 1]))
-            if not v_lo <= v + a * d <= v_hi:
-                a = -a
-            if v_lo <= v + a * d <= v_hi:
-                segs.append(Segment(d, accel_mps2=a))
-                v += a * d
-            else:
-                segs.append(Segment(d))
-        else:
-            a = float(rng.uniform(0.5, 1.5) * rng.choice([-1, 1]))
-            dz = a * (d / 2) ** 2
-            if not altitude_range[0] <= z + dz <= altitude_range[1]:
-                a, dz = -a, -dz
-            if altitude_range[0] <= z + dz <= altitude_range[1]:
-                segs += [Segment(d / 2, climb_accel_mps2=a), Segment(d / 2, climb_accel_mps2=-a)]
-                z += dz
-            else:
-                segs.append(Segment(d))
-        t += d
-    return tuple(segs)
+#: Step of the simulated flights, s.
+FLIGHT_STEP_S = 0.2
+#: Lowest clearance of a flying drone's box above the ground, m.
+GROUND_CLEARANCE_M = 0.2
 
 
 def _tangential_start(rng, m: MotionConfig, altitude: float):
@@ -64,6 +30,94 @@ def _tangential_start(rng, m: MotionConfig, altitude: float):
     az = float(rng.uniform(0, 2 * np.pi))
     heading = az + np.pi / 2 * rng.choice([-1, 1]) + rng.normal(0, 0.3)
     return (r * np.cos(az), r * np.sin(az), altitude), float(heading)
+
+
+def flight_box(group: GroupConfig, body: Body, alt_range: tuple[float, float]) -> FlightBox:
+    """Where a drone's centre may fly: the field less its reach, its altitude band above the ground."""
+    half, m = group.scene.field_size_m / 2, group.motion
+    reach = body.scale * body.mesh.radius
+    z_lo = max(float(alt_range[0]), -body.scale * float(body.mesh.bounds[0, 2]) + GROUND_CLEARANCE_M)
+    z_hi = float(alt_range[1])
+    if reach >= half or z_hi < z_lo:
+        raise LayoutError(f"group {group.name!r}: a {2 * reach:.1f} m drone cannot fly in a "
+                          f"{group.scene.field_size_m:g} m field between {z_lo:.2f} and {z_hi:.2f} m")
+    b = m.brake_accel_mps2
+    return FlightBox(np.array([-half + reach, -half + reach, z_lo]), np.array([half - reach, half - reach, z_hi]),
+                     np.array([b, b, b / 2]))
+
+
+def _clear(obj: SceneObject, others: list[SceneObject], group: GroupConfig, times: np.ndarray) -> bool:
+    """Whether ``obj`` keeps the margin from ``others`` and the sensor clearance at every instant."""
+    sc = group.scene
+    pos = obj.trajectory.position(times)
+    sensor = np.array([0.0, 0.0, group.sensor.mount.height_m])
+    if np.min(np.linalg.norm(pos - sensor, axis=1)) < sc.sensor_clearance_m + obj.radius:
+        return False
+    mine = boxes_over_time(obj, times)
+    return all(keeps_clear(mine, boxes_over_time(o, times), sc.margin_m) for o in others)
+
+
+def _flight(rng: np.random.Generator, group: GroupConfig, track_id: int, alt_range, duration_s: float,
+            others: list[SceneObject]) -> SceneObject:
+    """One ``linear`` or ``maneuver`` drone, clear of ``others``; redrawn until it is."""
+    m, dt = group.motion, FLIGHT_STEP_S
+    times = check_times(duration_s)
+    accel = np.array([m.max_accel_mps2, m.max_accel_mps2, m.max_accel_mps2 / 2])
+    for _ in range(group.scene.max_tries):
+        body = random_drone(rng, group.scene)
+        box = flight_box(group, body, alt_range)
+        start, heading = _tangential_start(rng, m, float(rng.uniform(box.lo[2], box.hi[2])))
+        v0 = float(rng.uniform(*m.speed_mps))
+        vel = np.array([v0 * np.cos(heading), v0 * np.sin(heading), 0.0])
+        if not box.safe(np.array(start), vel, dt).all():
+            continue
+        if group.scenario == "linear":
+            cmd = ou_command(rng, vel, m.ou_theta_per_s,
+                             np.array([m.ou_sigma_mps, m.ou_sigma_mps, m.ou_sigma_climb_mps]), dt, box,
+                             start[2], m.altitude_reversion_per_s, m.turn_accel_mps2)
+        else:
+            cmd = maneuver_command(rng, v0, heading, (0.5 * m.speed_mps[0], 1.5 * m.speed_mps[1]),
+                                   tuple(np.deg2rad(m.turn_rate_dps)), m.climb_mps, box, dt)
+        obj = SceneObject(track_id, body.mesh, fly(np.array(start), vel, duration_s, box, cmd, accel, dt),
+                          body.scale)
+        if _clear(obj, others, group, times):
+            return obj
+    raise LayoutError(f"group {group.name!r}: cannot fly drone {track_id} clear of the other "
+                      f"{len(others)} and the sensor in {group.scene.max_tries} tries; fly fewer drones "
+                      f"or enlarge scene.field_size_m")
+
+
+def _crossing(rng: np.random.Generator, group: GroupConfig, alt_range, duration_s: float) -> list[SceneObject]:
+    """Drones on straight paths through one point, ``crossing_altitude_gap_m`` apart in altitude,
+    each inside the field for the whole sequence and clear of the others; redrawn until they are."""
+    m = group.motion
+    times = check_times(duration_s)
+    for _ in range(group.scene.max_tries):
+        n = int(rng.integers(m.drones[0], m.drones[1] + 1))
+        r = float(rng.uniform(*m.range_m))
+        az = float(rng.uniform(0, 2 * np.pi))
+        cross = np.array([r * np.cos(az), r * np.sin(az)])
+        base_alt = float(rng.uniform(*alt_range))
+        base_heading = float(rng.uniform(0, 2 * np.pi))
+        objs: list[SceneObject] = []
+        for i in range(n):
+            heading = base_heading + i * np.pi / n + rng.normal(0, 0.1)
+            v = float(rng.uniform(*m.speed_mps))
+            direction = np.array([np.cos(heading), np.sin(heading)])
+            start = cross - direction * v * duration_s / 2
+            d = random_drone(rng, group.scene)
+            obj = SceneObject(i + 1, d.mesh, linear((*start, base_alt + m.crossing_altitude_gap_m * i),
+                                                    heading, v), d.scale)
+            box = flight_box(group, d, (alt_range[0], alt_range[1] + m.crossing_altitude_gap_m * (n - 1)))
+            ends = obj.trajectory.position([0.0, duration_s])
+            if not (np.all(ends >= box.lo) and np.all(ends <= box.hi) and _clear(obj, objs, group, times)):
+                break
+            objs.append(obj)
+        else:
+            return objs
+    raise LayoutError(f"group {group.name!r}: cannot lay out {m.drones} crossing drones inside the "
+                      f"field and clear of each other in {group.scene.max_tries} tries; lower "
+                      f"motion.speed_mps or motion.range_m, or enlarge scene.field_size_m")
 
 
 def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: float) -> list[SceneObject]:
@@ -78,12 +132,7 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
     if s in ("linear", "maneuver"):
         n = int(rng.integers(scene.drones[0], scene.drones[1] + 1))
         for i in range(n):
-            start, heading = _tangential_start(rng, m, float(rng.uniform(*alt_range)))
-            v0 = speed()
-            segs = (_jitter(rng, m, duration_s) if s == "linear"
-                    else _maneuvers(rng, m, duration_s, v0, start[2], alt_range))
-            d = random_drone(rng, scene)
-            objs.append(SceneObject(i + 1, d.mesh, Trajectory(start, heading, v0, 0.0, segs), d.scale))
+            objs.append(_flight(rng, group, i + 1, alt_range, duration_s, objs))
     elif s == "canopy_pass":
         tree = random_tree_mesh(rng, scene)
         lo, hi = tree.bounds
@@ -101,19 +150,7 @@ def scenario_objects(rng: np.random.Generator, group: GroupConfig, duration_s: f
         objs.append(SceneObject(1, d.mesh, linear((*start, alt), heading, v), d.scale))
         objs.append(SceneObject(2, tree, static((u[0] * r, u[1] * r, 0.0), rng.uniform(0, 2 * np.pi))))
     elif s == "crossing":
-        n = int(rng.integers(m.drones[0], m.drones[1] + 1))
-        r = float(rng.uniform(*m.range_m))
-        az = float(rng.uniform(0, 2 * np.pi))
-        cross = np.array([r * np.cos(az), r * np.sin(az)])
-        base_alt = float(rng.uniform(*alt_range))
-        base_heading = float(rng.uniform(0, 2 * np.pi))
-        for i in range(n):
-            heading = base_heading + i * np.pi / n + rng.normal(0, 0.1)
-            v = speed()
-            direction = np.array([np.cos(heading), np.sin(heading)])
-            start = cross - direction * v * duration_s / 2
-            d = random_drone(rng, scene)
-            objs.append(SceneObject(i + 1, d.mesh, linear((*start, base_alt + m.crossing_altitude_gap_m * i), heading, v), d.scale))
+        objs += _crossing(rng, group, alt_range, duration_s)
     elif s == "range_sweep":
         r0 = float(m.range_m[0])
         az = float(rng.uniform(0, 2 * np.pi))

@@ -151,3 +151,67 @@ def linear(start, heading_rad: float, speed_mps: float, climb_mps: float = 0.0) 
     """Constant velocity."""
     return Trajectory(start=tuple(map(float, start)), heading_rad=float(heading_rad),
                       speed_mps=float(speed_mps), climb_mps=float(climb_mps))
+
+
+#: Below this horizontal speed (m/s) a piecewise-acceleration flight keeps its last heading as yaw.
+HOVER_SPEED_MPS = 0.2
+
+
+@dataclass(frozen=True, eq=False)
+class PiecewiseAccel:
+    """Steps of constant world-frame acceleration (what :mod:`.motion` simulates).
+
+    The last step lasts for ever (give it zero acceleration for constant velocity after the
+    flight); before the first, the first step extends backwards. The yaw is the heading of the horizontal velocity (a multirotor faces where it
+    flies); while it hovers (below :data:`HOVER_SPEED_MPS`) the yaw stays as it was.
+
+    Parameters
+    ----------
+    times : (K,) s
+        Start of each step, increasing, ``times[0] = 0``.
+    positions, velocities, accelerations : (K, 3) m, m/s, m/s^2
+        State at the start of each step, and the step's acceleration.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+    def __post_init__(self) -> None:
+        yaw = np.arctan2(self.velocities[:, 1], self.velocities[:, 0])
+        moving = np.hypot(self.velocities[:, 0], self.velocities[:, 1]) >= HOVER_SPEED_MPS
+        last = np.maximum.accumulate(np.where(moving, np.arange(len(yaw)), 0))
+        held = np.where(moving[last], yaw[last], 0.0)
+        object.__setattr__(self, "_yaw", held)
+        for a in (self.times, self.positions, self.velocities, self.accelerations):
+            a.setflags(write=False)
+
+    is_static = False
+
+    @property
+    def heading_rad(self) -> float:
+        return float(self._yaw[0])
+
+    def state(self, t):
+        """(position (N, 3), yaw (N,), velocity (N, 3)) at times t (s)."""
+        t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        i = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 1)
+        tau = (t - self.times[i])[:, None]
+        a = self.accelerations[i]
+        pos = self.positions[i] + self.velocities[i] * tau + 0.5 * a * tau**2
+        vel = self.velocities[i] + a * tau
+        return pos, self._heading(vel, i), vel
+
+    def _heading(self, vel: np.ndarray, i: np.ndarray) -> np.ndarray:
+        moving = np.hypot(vel[:, 0], vel[:, 1]) >= HOVER_SPEED_MPS
+        return np.where(moving, np.arctan2(vel[:, 1], vel[:, 0]), self._yaw[i])
+
+    def position(self, t) -> np.ndarray:
+        return self.state(t)[0]
+
+    def heading(self, t) -> np.ndarray:
+        return self.state(t)[1]
+
+    def velocity(self, t) -> np.ndarray:
+        return self.state(t)[2]

@@ -56,7 +56,8 @@ def test_background_avoids_the_swept_path_of_moving_drones():
     for m in movers:
         for o in objs:
             if not o.moving:
-                assert not boxes_overlap(m.world_bounds(times), o.world_bounds(0.0), g.scene.margin_m)
+                for t in np.linspace(0.0, 2.0, 401):
+                    assert not boxes_overlap(m.world_bounds(t), o.world_bounds(0.0), g.scene.margin_m)
 
 
 def test_turning_trajectory_matches_the_circle_by_hand():
