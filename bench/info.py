@@ -36,7 +36,8 @@ def dataset_summary(root: Path, min_points: int = 5) -> dict:
                     tracks.setdefault(name, set()).add((sid, o.track_id))
     classes = {
         name: {"labels": labels[name], "tracks": len(tracks[name]), "visible": visible[name],
-               "scanned": scanned[name], "points": points[name]}
+               "scanned": scanned[name], "points": points[name],
+               "scanned_fraction": scanned[name] / labels[name]}
         for name in sorted(labels, key=lambda n: -labels[n])
     }
     return {
@@ -58,18 +59,20 @@ def format_summary(s: dict) -> str:
         f"frames    {s['frames']}",
         f"points    {s['points']}",
         "",
-        f"{'class':<10} {'tracks':>8} {'labels':>8} {'visible':>8} {'scanned':>8} {'points':>10}",
+        f"{'class':<10} {'tracks':>8} {'labels':>8} {'visible':>8} {'scanned':>8} {'points':>10} "
+        f"{'scanned%':>9}",
     ]
     total = {k: 0 for k in ("tracks", "labels", "visible", "scanned", "points")}
     for name, c in s["classes"].items():
         lines.append(f"{name:<10} {c['tracks']:>8} {c['labels']:>8} {c['visible']:>8} "
-                     f"{c['scanned']:>8} {c['points']:>10}")
+                     f"{c['scanned']:>8} {c['points']:>10} {c['scanned_fraction']:>9.1%}")
         for k in total:
             total[k] += c[k]
+    share = total["scanned"] / total["labels"] if total["labels"] else 0.0
     lines.append(f"{'all':<10} {total['tracks']:>8} {total['labels']:>8} {total['visible']:>8} "
-                 f"{total['scanned']:>8} {total['points']:>10}")
+                 f"{total['scanned']:>8} {total['points']:>10} {share:>9.1%}")
     lines.append(f"(labels: object-frames; visible: with >= 1 point; scanned: with >= "
-                 f"{s['min_points']} points)")
+                 f"{s['min_points']} points; scanned%: scanned / labels)")
     return "\n".join(lines)
 
 

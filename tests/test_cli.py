@@ -20,10 +20,18 @@ def test_info_prints_counts(dataset: Path, capsys):
     # two tracks per sequence: one drone (visible), one tree (not)
     assert main(["info", str(dataset), "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert s["classes"]["drone"] == {"labels": 6, "tracks": 2, "visible": 6, "scanned": 6, "points": 42 * 6}
-    assert s["classes"]["tree"] == {"labels": 6, "tracks": 2, "visible": 0, "scanned": 0, "points": 0}
+    assert s["classes"]["drone"] == {"labels": 6, "tracks": 2, "visible": 6, "scanned": 6, "points": 42 * 6,
+                                     "scanned_fraction": 1.0}
+    assert s["classes"]["tree"] == {"labels": 6, "tracks": 2, "visible": 0, "scanned": 0, "points": 0,
+                                    "scanned_fraction": 0.0}
+    assert "100.0%" in out_table(dataset, capsys) and " 0.0%" in out_table(dataset, capsys)
     assert main(["info", str(dataset), "--json", "--min-points", "43"]) == 0
     assert json.loads(capsys.readouterr().out)["classes"]["drone"]["scanned"] == 0
+
+
+def out_table(dataset: Path, capsys) -> str:
+    assert main(["info", str(dataset)]) == 0
+    return capsys.readouterr().out
 
 
 def test_validate_ok_and_bad(dataset: Path, capsys):

@@ -91,6 +91,16 @@ def test_every_preset_resolves():
         assert cfg.groups
 
 
+def test_paper_preset_uses_the_papers_classes_only():
+    # sections 2 and 4: trees, cubes, cylinders, prisms, pyramids, tori and drones; no sphere
+    paper, _ = resolve("paper")
+    assert set(paper.groups[0].scene.primitive_kinds) == {"cube", "cylinder", "prism", "pyramid", "torus"}
+    g = paper.groups[0]
+    kinds = {o.mesh.kind for seed in range(12)
+             for o in build_objects(np.random.default_rng(seed), g, 0.1, np.array([0.0, 0.1]))}
+    assert "sphere" not in kinds and {"cube", "torus", "quadcopter"} <= kinds
+
+
 def test_user_yaml_overrides_a_preset(tmp_path):
     path = tmp_path / "mine.yaml"
     path.write_text("preset: paper\nseed: 5\nsensor:\n  noise: {range_sigma_m: 0.05}\n")

@@ -21,7 +21,7 @@ scene:
   trees: [1, 3]
   primitives: [1, 2]
   drones: [1, 4]
-  primitive_kinds: [cube, cylinder, prism, pyramid, torus, sphere]
+  primitive_kinds: [cube, cylinder, prism, pyramid, torus]  # the paper names no sphere
   drone_altitude_m: [0.5, 12.5]
   ground: false
 groups:

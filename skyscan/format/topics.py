@@ -69,14 +69,24 @@ OBJECT_LABELS_JSONSCHEMA = {
                     "class_id": {"type": "integer", "minimum": 0, "maximum": 255},
                     "class": {"type": "string"},
                     "center": {"type": "array", "items": {"type": "number"}, "minItems": 3,
-                               "maxItems": 3, "description": "m"},
+                               "maxItems": 3,
+                               "description": "box centre, m, sensor frame, where the object is at "
+                                              "its label time (t_offset_ns)"},
                     "size": {"type": "array", "items": {"type": "number"}, "minItems": 3,
                              "maxItems": 3, "description": "m"},
                     "orientation": {"type": "array", "items": {"type": "number"}, "minItems": 4,
-                                    "maxItems": 4, "description": "quaternion x, y, z, w"},
+                                    "maxItems": 4,
+                                    "description": "quaternion x, y, z, w rotating box axes into "
+                                                   "the sensor frame, at the label time"},
                     "velocity": {"type": "array", "items": {"type": "number"}, "minItems": 3,
-                                 "maxItems": 3, "description": "m/s"},
-                    "t_offset_ns": {"type": "integer", "minimum": 0},
+                                 "maxItems": 3, "description": "m/s, sensor frame, at the label time"},
+                    "t_offset_ns": {"type": "integer", "minimum": 0,
+                                    "description": "label time, ns after the sweep start "
+                                                   "(timestamp_ns): the median firing time of the "
+                                                   "object's points, or mid-sweep when it has none. "
+                                                   "A moving object's center is where it was then; "
+                                                   "a viewer drawing the box at timestamp_ns shows "
+                                                   "it there"},
                     "num_points": {"type": "integer", "minimum": 0},
                     "visible": {"type": "boolean"},
                 },
