@@ -35,13 +35,18 @@ def _best(fn, repeat: int) -> float:
     return min(_times(fn, repeat))
 
 
-def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> dict:
+def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper", subrays: int = 0) -> dict:
     """Full generator vs bare Embree on the first ``scans`` scenes of ``preset``.
 
     The generator's time includes building the tree and drone pools' meshes and BVHs as the scans
     need them (after the first scan, which warms the caches of both sides); over a whole dataset
-    that cost is spread thinner than over a few hundred scans.
+    that cost is spread thinner than over a few hundred scans. ``subrays`` > 0 turns on a 2 mrad
+    beam footprint of that many sub-rays; the bare reference then also casts all the sub-rays
+    (``ratio_vs_bare_subrays``), besides the one ray per firing of ``ratio``.
     """
+    import dataclasses
+
+    from ..generators.config import BeamConfig
     from embreex import rtcore, rtcore_scene
     from embreex.mesh_construction import TriangleMesh
 
@@ -56,6 +61,9 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> d
 
     cfg, _ = resolve(preset)
     group = cfg.groups[0]
+    if subrays > 0:
+        beam = BeamConfig(divergence_mrad=2.0, subrays=subrays)
+        group = dataclasses.replace(group, sensor=dataclasses.replace(group.sensor, beam=beam))
     seeds = np.random.SeedSequence(cfg.seed).spawn(scans)
     config_yaml = dump_yaml(cfg)
     rays = sweep_rays(sensor_model(group.sensor.model), group.sensor.rotation_hz)
@@ -77,22 +85,37 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper") -> d
     # cast against a BVH that is fresh in the cache; the best of `repeat` casts counts
     device = rtcore.EmbreeDevice()  # one device for all (embreex makes one per scene otherwise)
     dists = np.full(len(dirs), 121.0, np.float32)
-    t_bare = 0.0
+    t_bare = t_bare_sub = 0.0
+    if subrays > 0:
+        from ..generators.raycast import SweepGeometry
+
+        sub_dirs = SweepGeometry.from_pose(rays, pose, 2e-3, subrays).cast_directions
+        sub_origins = np.ascontiguousarray(np.broadcast_to(origins[:1], sub_dirs.shape))
+        sub_dists = np.full(len(sub_dirs), 121.0, np.float32)
     for seed in seeds:
         objs = build_objects(np.random.default_rng(seed), group, 0.1, np.array([0.0, 0.1]))
         scene = rtcore_scene.EmbreeScene(device)
         tri = np.concatenate([o.world_vertices(0.0)[o.mesh.faces] for o in objs]).astype(np.float32)
         TriangleMesh(scene, tri)
         scene.run(origins[:1], dirs[:1])  # commit: build the BVH outside the timing
-        best = np.inf
+        best = best_sub = np.inf
         for _ in range(repeat):
             t0 = time.perf_counter()
             scene.run(origins, dirs, dists=dists.copy(), output=1)
             best = min(best, time.perf_counter() - t0)
+            if subrays > 0:
+                t0 = time.perf_counter()
+                scene.run(sub_origins, sub_dirs, dists=sub_dists.copy(), output=1)
+                best_sub = min(best_sub, time.perf_counter() - t0)
         t_bare += best
+        t_bare_sub += best_sub if subrays > 0 else 0.0
     n_rays = len(dirs)
+    extra = {}
+    if subrays > 0:
+        extra = {"subrays": subrays, "divergence_mrad": 2.0, "bare_embree_subray_scans_per_s": scans / t_bare_sub,
+                 "ratio_vs_bare_subrays": t_bare_sub / t_gen}
     return {
-        "preset": preset, "scans": scans, "rays_per_scan": n_rays,
+        "preset": preset, "scans": scans, "rays_per_scan": n_rays, **extra,
         "generator_scans_per_s": scans / t_gen, "bare_embree_scans_per_s": scans / t_bare,
         "generator_cold_scans_per_s": scans / t_cold,
         "generator_mrays_per_s": scans * n_rays / t_gen / 1e6,
@@ -162,9 +185,9 @@ def _print(title: str, rows: dict) -> None:
 
 def run_perf(args: argparse.Namespace) -> int:
     if args.what == "generate":
-        res = perf_generate(scans=args.scans or 300, repeat=args.repeat)
-        _print("perf generate (one core; ratio = generator rate / bare Embree rate, target >= 0.5;\n"
-               "  cold = the first pass, which also builds the tree and drone pools)", res)
+        res = perf_generate(scans=args.scans or 300, repeat=args.repeat, subrays=getattr(args, "subrays", 0))
+        _print("perf generate (one core; ratio = generator rate / bare Embree rate, target >= 0.6 without\n"
+               "  sub-rays; cold = the first pass, which also builds the tree and drone pools)", res)
     elif args.what == "io":
         res = perf_io(args.dataset, repeat=args.repeat)
         _print("perf io (ratio = skyscan rate / raw mcap rate, target >= 0.8)", res)

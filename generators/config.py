@@ -53,8 +53,29 @@ class NoiseConfig:
 
 
 @dataclass(frozen=True)
+class BeamConfig:
+    """The beam's footprint and which returns a firing reports.
+
+    ``divergence_mrad`` > 0 gives every beam a footprint (full angle; the HDL-64E's is about 2 mrad,
+    4 cm at 20 m) sampled by ``subrays`` sub-rays spread over it with a Gaussian energy profile
+    (1/e^2 at the footprint's edge). Sub-ray hits less than ``echo_separation_m`` apart in range
+    merge into one echo, whose range is their energy-weighted mean and whose strength is the
+    footprint's energy on them (albedo x cos(incidence) x weight): a beam half on a drone's arm
+    returns half the energy, and an edge between two near surfaces a mixed range. 0 (the default)
+    casts one ray per firing. ``returns``: ``strongest`` reports each firing's strongest echo;
+    ``dual`` also its last (or, when the strongest is the last, its second strongest), as the
+    HDL-64E and VLP-16 dual-return modes do; a second echo needs a footprint, so divergence > 0.
+    """
+
+    divergence_mrad: float = 0.0
+    subrays: int = 4
+    returns: Literal["strongest", "dual"] = "strongest"
+    echo_separation_m: float = 0.75
+
+
+@dataclass(frozen=True)
 class SensorConfig:
-    """Which sensor, how fast it spins, where it stands, and its noise.
+    """Which sensor, how fast it spins, where it stands, its noise and its beam.
 
     ``min_range_m`` / ``max_range_m`` of None take the model's own (HDL-64E: 0.9-120 m).
     """
@@ -65,6 +86,7 @@ class SensorConfig:
     max_range_m: float | None = None
     mount: MountConfig = field(default_factory=MountConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
+    beam: BeamConfig = field(default_factory=BeamConfig)
 
 
 @dataclass(frozen=True)
@@ -78,7 +100,9 @@ class SceneConfig:
     (each from the tree ranges, seeded by ``tree_pool_seed``) and placed with a random yaw, so that
     each tree's mesh and ray-casting structure is built once per worker; 0 makes every tree unique.
     Drones likewise come from a pool of ``drone_pool_size`` unit-span airframes (quad and hexa), each
-    scaled to a span drawn from ``drone_span_m``.
+    scaled to a span drawn from ``drone_span_m``. A share ``dark_drone_fraction`` of the drones is
+    made of the dark material (matte black, carbon: ``meshes.REFLECTIVITY["drone_dark"]``), which
+    fades out of the detection model at a shorter range.
     """
 
     field_size_m: float = 50.0
@@ -97,6 +121,7 @@ class SceneConfig:
     drone_altitude_m: tuple[float, float] = (0.5, 12.5)
     drone_span_m: tuple[float, float] = (0.3, 1.2)
     hexacopter_fraction: float = 0.3
+    dark_drone_fraction: float = 0.0
     drone_pool_size: int = 64
     drone_pool_seed: int = 0
     margin_m: float = 0.5

@@ -35,13 +35,30 @@ def _pool_tree(height_m, canopy_radius_m, density, leaf_size_m: float, seed: int
 
 
 def random_drone(rng: np.random.Generator, cfg: SceneConfig) -> Body:
-    """A drone of a span from ``drone_span_m``: a pool mesh scaled to it (or a unique mesh)."""
+    """A drone of a span from ``drone_span_m``: a pool mesh scaled to it (or a unique mesh), of the
+    dark material with probability ``dark_drone_fraction``."""
     span = float(rng.uniform(*cfg.drone_span_m))
+    dark = cfg.dark_drone_fraction > 0 and rng.random() < cfg.dark_drone_fraction
     if cfg.drone_pool_size <= 0:
         rotors = 6 if rng.random() < cfg.hexacopter_fraction else 4
-        return Body(meshes.drone(rng, span, rotors))
+        mesh = meshes.drone(rng, span, rotors)
+        return Body(darkened(mesh, rng) if dark else mesh)
     k = int(rng.integers(cfg.drone_pool_size))
+    if dark:
+        return Body(_pool_dark_drone(cfg.hexacopter_fraction, cfg.drone_pool_seed, k), span)
     return Body(_pool_drone(cfg.hexacopter_fraction, cfg.drone_pool_seed, k), span)
+
+
+def darkened(mesh: ObjectMesh, rng: np.random.Generator) -> ObjectMesh:
+    """The same airframe in the dark drone material (one albedo for the whole airframe)."""
+    refl = np.full(len(mesh.faces), rng.uniform(*meshes.REFLECTIVITY["drone_dark"]), np.float32)
+    return ObjectMesh(mesh.vertices, mesh.faces, refl, mesh.class_id, mesh.kind)
+
+
+@lru_cache(maxsize=512)
+def _pool_dark_drone(hexacopter_fraction: float, seed: int, k: int) -> ObjectMesh:
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 2, k]))
+    return darkened(_pool_drone(hexacopter_fraction, seed, k), rng)
 
 
 @lru_cache(maxsize=512)

@@ -19,6 +19,7 @@ from skyscan.taxonomy import class_by_name
 #: Surface reflectivity ranges (Lambertian albedo at 905 nm) per material.
 REFLECTIVITY: dict[str, tuple[float, float]] = {
     "drone": (0.05, 0.35),     # carbon fibre and dark plastic
+    "drone_dark": (0.02, 0.05),  # matte black paint, bare carbon: dark targets at 905 nm
     "bark": (0.15, 0.30),
     "leaf": (0.35, 0.60),      # foliage is bright in the near infrared
     "primitive": (0.20, 0.90),

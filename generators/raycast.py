@@ -7,14 +7,15 @@ moving drone is hit where it is at that instant, not where it was when the sweep
 rays that can reach an object are cast at it: for a static object, the exact cone of rays that meets
 its bounding sphere, found from the sweep's regular azimuth/laser grid without touching other rays;
 for a moving one, a per-step bounding-sphere test. The ground, when present, is the plane z = 0,
-intersected analytically.
+intersected analytically. With a beam footprint (:func:`footprint_pattern`) every ray is cast as a
+fan of sub-rays, each keeping its own nearest hit; :mod:`.returns` merges them into echoes.
 """
 
 from __future__ import annotations
 
 import os
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from embreex import rtcore, rtcore_scene
@@ -122,9 +123,33 @@ def embree_mesh(mesh: ObjectMesh) -> EmbreeMesh:
     return em
 
 
+def footprint_pattern(subrays: int, divergence_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where a beam's sub-rays lie in its footprint, and their share of its energy.
+
+    A Vogel (sunflower) spiral over the footprint disc, whose edge is the beam's 1/e^2 radius
+    (half the full-angle ``divergence_rad``); one sub-ray is the beam's axis.
+
+    Returns
+    -------
+    offset_rad : (K,) angle of each sub-ray off the beam's axis
+    phase_rad : (K,) its direction around the axis
+    weight : (K,) Gaussian energy share, summing to 1
+    """
+    if subrays <= 1:
+        return np.zeros(1), np.zeros(1), np.ones(1)
+    k = np.arange(subrays)
+    u = np.sqrt((k + 0.5) / subrays)  # fraction of the footprint radius
+    offset = u * divergence_rad / 2
+    weight = np.exp(-2 * u**2)
+    return offset, k * np.pi * (3 - np.sqrt(5)), weight / weight.sum()
+
+
 @dataclass(frozen=True, eq=False)
 class SweepGeometry:
     """The rays of one sweep placed in the world by the sensor mount.
+
+    With a beam footprint every ray is cast as ``fan`` sub-rays; ``cast_directions`` holds them
+    ray-major (sub-ray k of ray i at ``i * fan + k``), and ``fan = 1`` casts the rays themselves.
 
     Attributes
     ----------
@@ -136,39 +161,74 @@ class SweepGeometry:
         Sensor position in the world.
     directions : float32 (N, 3)
         World-frame ray directions.
+    cast_directions : float32 (N * fan, 3)
+        World-frame directions of what is cast.
+    fan : int
+        Sub-rays per ray.
+    weights : (fan,)
+        Each sub-ray's share of its beam's energy.
+    spread_rad : float
+        Largest angle of a sub-ray off its ray.
     """
 
     rays: SweepRays
     rotation: np.ndarray
     origin: np.ndarray
     directions: np.ndarray
+    cast_directions: np.ndarray
+    fan: int = 1
+    weights: np.ndarray = field(default_factory=lambda: np.ones(1))
+    spread_rad: float = 0.0
 
     @classmethod
-    def cached(cls, rays: SweepRays, pose: np.ndarray) -> "SweepGeometry":
-        """:meth:`from_pose`, remembered for the last few (rays, pose) pairs of this process."""
-        key = (id(rays), np.asarray(pose, float).tobytes())
+    def cached(cls, rays: SweepRays, pose: np.ndarray, divergence_rad: float = 0.0,
+               subrays: int = 1) -> "SweepGeometry":
+        """:meth:`from_pose`, remembered for the last few (rays, pose, beam) of this process."""
+        key = (id(rays), np.asarray(pose, float).tobytes(), float(divergence_rad), int(subrays))
         sweep = _SWEEPS.get(key)
         if sweep is None or sweep.rays is not rays:
             if len(_SWEEPS) >= 8:
                 _SWEEPS.pop(next(iter(_SWEEPS)))
-            sweep = _SWEEPS[key] = cls.from_pose(rays, pose)
+            sweep = _SWEEPS[key] = cls.from_pose(rays, pose, divergence_rad, subrays)
         return sweep
 
     @classmethod
-    def from_pose(cls, rays: SweepRays, pose: np.ndarray) -> "SweepGeometry":
+    def from_pose(cls, rays: SweepRays, pose: np.ndarray, divergence_rad: float = 0.0,
+                  subrays: int = 1) -> "SweepGeometry":
         R = pose[:3, :3]
-        dirs = np.ascontiguousarray((rays.directions.astype(np.float64) @ R.T).astype(np.float32))
-        return cls(rays, R, pose[:3, 3].astype(np.float64), dirs)
+        d = rays.directions.astype(np.float64)
+        dirs = np.ascontiguousarray((d @ R.T).astype(np.float32))
+        if divergence_rad <= 0 or subrays <= 1:
+            return cls(rays, R, pose[:3, 3].astype(np.float64), dirs, dirs)
+        offset, phase, weight = footprint_pattern(subrays, divergence_rad)
+        # two unit vectors across each beam (sensor frame): horizontal, and up along the beam's face
+        u = np.cross(d, [0.0, 0.0, 1.0])
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        v = np.cross(u, d)
+        tan = np.tan(offset)
+        sub = (d[:, None, :] + (tan * np.cos(phase))[None, :, None] * u[:, None, :]
+               + (tan * np.sin(phase))[None, :, None] * v[:, None, :])
+        sub /= np.linalg.norm(sub, axis=2, keepdims=True)
+        cast = np.ascontiguousarray((sub.reshape(-1, 3) @ R.T).astype(np.float32))
+        return cls(rays, R, pose[:3, 3].astype(np.float64), dirs, cast, int(subrays), weight,
+                   float(offset.max()))
+
+    def sub_indices(self, idx: np.ndarray) -> np.ndarray:
+        """Indices into ``cast_directions`` of the sub-rays of rays ``idx``."""
+        if self.fan == 1:
+            return idx
+        return (idx[:, None] * self.fan + np.arange(self.fan)[None, :]).ravel()
 
     def cone(self, centre: np.ndarray, radius: float) -> np.ndarray:
-        """Indices of the rays whose direction lies within the cone that meets the sphere
-        (``centre`` in the world, ``radius``), each once; found per laser from the azimuth grid."""
+        """Indices of the rays whose direction (or any of its sub-rays') lies within the cone that
+        meets the sphere (``centre`` in the world, ``radius``), each once; found per laser from the
+        azimuth grid."""
         rays = self.rays
         c = self.rotation.T @ (np.asarray(centre, float) - self.origin)
         dist = float(np.linalg.norm(c))
         if dist <= radius * 1.001:
             return np.arange(rays.steps * rays.lasers)
-        beta = np.arcsin(radius / dist)
+        beta = np.arcsin(radius / dist) + self.spread_rad
         theta = np.arcsin(c[2] / dist)
         phi = np.arctan2(c[1], c[0])
         el = rays.elevation_rad
@@ -209,12 +269,12 @@ def cast_static(hits: Hits, obj: SceneObject, sweep: SweepGeometry, max_t: float
     """Cast the rays that can reach a non-moving object into its local frame."""
     R, c = obj.pose([0.0])
     R, c = R[0], c[0]
-    idx = sweep.cone(c, obj.radius)
+    idx = sweep.sub_indices(sweep.cone(c, obj.radius))
     if not len(idx):
         return
     # into the local frame: x_local = R^T (x - c) / scale; the ray parameter t is unchanged
     inv = 1.0 / obj.scale
-    d_local = np.take(sweep.directions, idx, axis=0) @ (inv * R).astype(np.float32)  # rows: R^T d / s
+    d_local = np.take(sweep.cast_directions, idx, axis=0) @ (inv * R).astype(np.float32)  # rows: R^T d / s
     o_local = np.empty_like(d_local)
     o_local[:] = (inv * R.T @ (sweep.origin - c)).astype(np.float32)
     em = embree_mesh(obj.mesh)
@@ -226,14 +286,21 @@ def cast_static(hits: Hits, obj: SceneObject, sweep: SweepGeometry, max_t: float
 
 def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s: np.ndarray,
                 max_t: float) -> None:
-    """Cast a moving object at each ray's firing time (``step_times_s``: (S,) absolute, s)."""
-    L = sweep.rays.lasers
+    """Cast a moving object at each ray's firing time (``step_times_s``: (S,) absolute, s).
+
+    The object's pose comes from ``obj.pose(t)`` alone, so any motion (a trajectory, moving
+    parts) is cast the same way.
+    """
+    L = sweep.rays.lasers * sweep.fan  # what is cast per firing step
     R, pos = obj.pose(step_times_s)
     w = pos - sweep.origin  # (S, 3) sensor -> object centre at each step
-    d = sweep.directions.reshape(len(step_times_s), L, 3)
+    d = sweep.cast_directions.reshape(len(step_times_s), L, 3)
     along = np.einsum("slj,sj->sl", d, w)
-    perp2 = np.einsum("sj,sj->s", w, w)[:, None] - along**2
+    w2 = np.einsum("sj,sj->s", w, w)
+    perp2 = w2[:, None] - along**2
     r = obj.radius
+    if sweep.fan > 1:  # a sub-ray off its beam by spread: widen the test sphere by as much
+        r = r + (np.sqrt(w2) + r)[:, None] * np.tan(sweep.spread_rad)
     s_idx, l_idx = np.nonzero((along > -r) & (perp2 < r * r))
     if not len(s_idx):
         return
@@ -250,7 +317,7 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
 
 def cast_ground(hits: Hits, sweep: SweepGeometry, max_t: float) -> None:
     """The ground plane z = 0, analytically."""
-    dz = sweep.directions[:, 2].astype(np.float64)
+    dz = sweep.cast_directions[:, 2].astype(np.float64)
     idx = np.flatnonzero(dz < -1e-9)
     t = (-sweep.origin[2] / dz[idx]).astype(np.float32)
     ok = (t > 0) & (t < max_t)

@@ -2,9 +2,12 @@
 
 The steps of :func:`generate_frames`, per sweep:
 
-1. cast the rays that can reach each static object (and the ground) in the object's frame;
+1. cast the rays (or, with a beam footprint, their sub-rays) that can reach each static object
+   (and the ground) in the object's frame;
 2. cast each moving object at the rays' own firing times, in its frame at that instant;
-3. turn the nearest hits into returns: range noise, dropout, range limits, intensity;
+3. turn the nearest hits into returns (with a footprint: merge each beam's sub-ray hits into
+   echoes, keep the strongest, and the last in dual-return mode): range noise, dropout, range
+   limits, intensity;
 4. label each object: its points, and its box at the median firing time of those points.
 """
 
@@ -20,7 +23,7 @@ from skyscan.rotations import quat_from_matrix, quat_mul, yaw_quat
 
 from .config import GroupConfig
 from .raycast import Hits, SweepGeometry, cast_ground, cast_moving, cast_static
-from .returns import returns
+from .returns import Echoes, footprint_echoes, returns
 from .scenarios import build_objects
 from .scene import SceneObject
 from .sensors import SensorModel, sensor_model, sweep_rays
@@ -90,7 +93,8 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
         objects = build_objects(rng, group, group.frames * period_s, frame_t)
     min_r, max_r = range_limits(group, model)
     pose = mount_pose(group)
-    sweep = SweepGeometry.cached(rays, pose)
+    beam = sensor.beam
+    sweep = SweepGeometry.cached(rays, pose, beam.divergence_mrad * 1e-3, beam.subrays)
     still = [o for o in objects if not o.moving]
     movers = [o for o in objects if o.moving]
     bias = rng.normal(0.0, sensor.noise.per_laser_bias_sigma_m, rays.lasers)
@@ -98,19 +102,33 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
     cast_limit = max_r + 5 * sensor.noise.range_sigma_m + 1.0
     for i in range(group.frames):
         t0 = i * period_s
-        hits = Hits.empty(len(sweep.directions))
+        hits = Hits.empty(len(sweep.cast_directions))
         if group.scene.ground:
             cast_ground(hits, sweep, cast_limit)
         for o in still:
             cast_static(hits, o, sweep, cast_limit)
         for o in movers:
             cast_moving(hits, o, sweep, t0 + step_offsets_s, cast_limit)
-        hit = np.flatnonzero(np.isfinite(hits.t))
-        keep, r, intensity = returns(hits.t[hit], hits.reflectivity[hit], hits.cos_incidence[hit],
-                                     rays.ring[hit], bias, sensor.noise, min_r, max_r, rng)
-        sel = hit[keep]
+        if sweep.fan == 1:
+            ray = np.flatnonzero(np.isfinite(hits.t))
+            t, strength = hits.t[ray], hits.reflectivity[ray] * hits.cos_incidence[ray]
+            track, cls, ret = hits.track_id[ray], hits.class_id[ray], np.zeros(len(ray), np.uint8)
+        else:
+            e = _echoes(hits, sweep, beam.echo_separation_m, beam.returns == "dual")
+            ray, t, strength, track, cls, ret = e.ray, e.t, e.strength, e.track_id, e.class_id, e.return_id
+        keep, r, intensity = returns(t, strength, np.ones(len(t), np.float32), rays.ring[ray], bias,
+                                     sensor.noise, min_r, max_r, rng)
+        sel = ray[keep]
         points = Points(xyz=(rays.directions[sel] * r[:, None]).astype(np.float32),
                         intensity=intensity, ring=rays.ring[sel], t_offset_ns=rays.t_offset_ns[sel],
-                        instance=hits.track_id[sel], class_id=hits.class_id[sel])
+                        instance=track[keep], class_id=cls[keep], return_id=ret[keep])
         yield Frame(timestamp_ns=EPOCH_NS + i * period_ns, sensor_pose=pose, points=points,
                     objects=label_objects(objects, points, t0, period_ns, pose))
+
+
+def _echoes(hits: Hits, sweep: SweepGeometry, separation_m: float, dual: bool) -> Echoes:
+    """The echoes of every beam's footprint (``sweep.fan`` sub-rays each)."""
+    k = sweep.fan
+    strength = hits.reflectivity * hits.cos_incidence * np.tile(sweep.weights.astype(np.float32), len(hits.t) // k)
+    return footprint_echoes(hits.t.reshape(-1, k), strength.reshape(-1, k), hits.track_id.reshape(-1, k),
+                            hits.class_id.reshape(-1, k), separation_m, dual)

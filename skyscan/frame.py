@@ -12,7 +12,8 @@ Frames of reference
     in an untilted mount. ``Frame.sensor_pose`` maps sensor coordinates to world coordinates.
 
 Times are integer nanoseconds. A frame's ``timestamp_ns`` is the start of its sweep; each point's
-``t_offset_ns`` is its firing time after that start.
+``t_offset_ns`` is its firing time after that start. An object's label refers to its *label time*,
+``ObjectLabel.t_offset_ns`` after the sweep start (the median firing time of its points).
 """
 
 from __future__ import annotations
@@ -29,7 +30,13 @@ POINT_FIELDS: dict[str, tuple[np.dtype, tuple[int, ...], str, str]] = {
     "t_offset_ns": (np.dtype(np.uint32), (), "ns", "firing time after the sweep start"),
     "instance": (np.dtype(np.uint32), (), "-", "ground-truth object (its track id); 0 = no object"),
     "class_id": (np.dtype(np.uint8), (), "-", "ground-truth class (skyscan.taxonomy); 0 = none"),
+    "return_id": (np.dtype(np.uint8), (), "-",
+                  "which return of its firing (format field `return`): 0 = the strongest (the only "
+                  "one in single-return mode), 1 = the last (dual-return mode)"),
 }
+
+#: Fields a :class:`Points` may be built without; they default to zeros (format 1.0 has none).
+OPTIONAL_POINT_FIELDS: tuple[str, ...] = ("return_id",)
 
 
 def _check_array(name: str, value: np.ndarray, n: int | None) -> int:
@@ -58,6 +65,8 @@ class Points:
     t_offset_ns : uint32 (N,), ns after the sweep start
     instance : uint32 (N,), track id of the object hit; 0 = none
     class_id : uint8 (N,), class of the object hit; 0 = none
+    return_id : uint8 (N,), 0 = strongest return, 1 = last return of a dual-return firing;
+        zeros when not given
     """
 
     xyz: np.ndarray
@@ -66,8 +75,12 @@ class Points:
     t_offset_ns: np.ndarray
     instance: np.ndarray
     class_id: np.ndarray
+    return_id: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        if self.return_id is None:
+            n0 = self.xyz.shape[0] if isinstance(self.xyz, np.ndarray) and self.xyz.ndim else 0
+            object.__setattr__(self, "return_id", np.zeros(n0, np.uint8))
         n = _check_array("xyz", self.xyz, None)
         for name in POINT_FIELDS:
             if name != "xyz":

@@ -5,7 +5,8 @@ from __future__ import annotations
 from importlib import metadata
 
 #: Semver of the MCAP dataset format. Readers accept the same major and refuse another.
-FORMAT_VERSION = "1.0.0"
+#: 1.1.0 added the ``return`` point field (0 = strongest, 1 = last); 1.0 files read with it 0.
+FORMAT_VERSION = "1.1.0"
 
 try:
     __version__ = metadata.version("skyscan")

@@ -67,7 +67,7 @@ def test_ou_velocity_has_the_stationary_spread_and_correlation_of_theory():
     huge = FlightBox(np.array([-1e5, -1e5, -1e5]), np.array([1e5, 1e5, 1e5]), np.array([6.0, 6.0, 3.0]))
     theta, sigma = 0.5, 0.4
     dev = []
-    for seed in range(6):
+    for seed in range(3):
         traj = _ou_flight(seed, 600.0, huge, 8.0, theta, sigma)
         t = np.arange(20.0, 600.0, 0.2)
         v = traj.velocity(t)

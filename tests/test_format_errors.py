@@ -11,6 +11,7 @@ from mcap.writer import Writer
 from skyscan.errors import ChecksumError, FormatVersionError, ManifestError, MissingTopicError, \
     NotMcapError, TruncatedFileError
 from skyscan.format import Dataset, SequenceReader, SequenceWriter, validate_dataset, write_sequence
+from skyscan.version import FORMAT_VERSION
 
 from conftest import make_frames, make_info, write_dataset
 
@@ -63,14 +64,14 @@ def test_newer_major_format_in_manifest(dataset: Path):
     path.write_text(yaml.safe_dump(doc))
     with pytest.raises(FormatVersionError) as e:
         Dataset(dataset)
-    assert "2.0.0" in str(e.value) and "1.0.0" in str(e.value) and "dataset.yaml" in str(e.value)
+    assert "2.0.0" in str(e.value) and FORMAT_VERSION in str(e.value) and "dataset.yaml" in str(e.value)
     assert not validate_dataset(dataset).ok
 
 
 def test_newer_major_format_in_file(tmp_path: Path):
     path = tmp_path / "future.mcap"
     write_sequence(path, make_info("future", format_version="2.1.0"), make_frames()[:1], "{}\n")
-    with pytest.raises(FormatVersionError, match=r"future.mcap: format_version 2.1.0 .* 1.0.0"):
+    with pytest.raises(FormatVersionError, match=rf"future.mcap: format_version 2.1.0 .* {FORMAT_VERSION}"):
         SequenceReader(path)
 
 

@@ -1,4 +1,4 @@
-"""Encode frames into the messages of format v1, and decode them back.
+"""Encode frames into the messages of format 1.1, and decode them back (1.0 too).
 
 Pure functions over bytes: no files here (see :mod:`.writer` and :mod:`.reader`).
 """
@@ -26,10 +26,10 @@ from google.protobuf.timestamp_pb2 import Timestamp
 from ..frame import ObjectLabel, Points
 from ..rotations import matrix_from_quat, quat_from_matrix
 from ..taxonomy import class_by_id
-from .topics import POINT_DTYPE, POINT_LAYOUT, POINT_STRIDE, SENSOR_FRAME, WORLD_FRAME
+from .topics import POINT_DTYPE, POINT_LAYOUT, POINT_LAYOUT_1_0, POINT_STRIDE, SENSOR_FRAME, WORLD_FRAME
 
 _FIELDS = [PackedElementField(name=n, offset=o, type=t) for n, _, o, t in POINT_LAYOUT]
-_LAYOUT = [(n, o, t) for n, _, o, t in POINT_LAYOUT]
+_LAYOUT_1_0 = [(n, o, t) for n, _, o, t in POINT_LAYOUT_1_0]
 
 
 def _timestamp(ns: int) -> Timestamp:
@@ -61,16 +61,31 @@ def encode_points(points: Points, timestamp_ns: int) -> bytes:
 
 
 def decode_points(data: bytes) -> Points:
-    """Points from a ``foxglove.PointCloud`` written by :func:`encode_points`."""
+    """Points from a ``foxglove.PointCloud`` of format 1.x.
+
+    Format 1.0's fields must all be there, at 1.0's offsets and types; ``return`` (1.1) is read
+    where present and is 0 where not (a 1.0 file); fields a later 1.x adds are ignored.
+    """
     msg = PointCloud()
     msg.ParseFromString(data)
-    if msg.point_stride != POINT_STRIDE:
-        raise ValueError(f"point_stride is {msg.point_stride}, format v1 has {POINT_STRIDE}")
-    got = [(f.name, f.offset, f.type) for f in msg.fields]
-    if got != _LAYOUT:
-        raise ValueError(f"point fields are {got}, format v1 has {_LAYOUT}")
-    packed = np.frombuffer(msg.data, dtype=POINT_DTYPE)
-    return Points(**{name: np.ascontiguousarray(packed[name]) for name in POINT_DTYPE.names})
+    if msg.point_stride < POINT_STRIDE:
+        raise ValueError(f"point_stride is {msg.point_stride}, format v1 has at least {POINT_STRIDE}")
+    got = {f.name: (f.offset, f.type) for f in msg.fields}
+    missing = [(n, o, t) for n, o, t in _LAYOUT_1_0 if got.get(n) != (o, t)]
+    if missing:
+        raise ValueError(f"point fields are {sorted((n, o, t) for n, (o, t) in got.items())}, format "
+                         f"v1 needs {_LAYOUT_1_0}")
+    ret = got.get("return")
+    if ret is not None and ret != (27, PackedElementField.UINT8):
+        raise ValueError(f"point field 'return' is at offset {ret[0]} with type {ret[1]}, format 1.1 has "
+                         f"offset 27, UINT8")
+    names = [n for n in POINT_DTYPE.names if n != "return_id" or ret is not None]
+    dtype = np.dtype({"names": names, "formats": [POINT_DTYPE.fields[n][0] for n in names],
+                      "offsets": [POINT_DTYPE.fields[n][1] for n in names], "itemsize": msg.point_stride})
+    if len(msg.data) % msg.point_stride:
+        raise ValueError(f"point data is {len(msg.data)} bytes, not a multiple of the stride {msg.point_stride}")
+    packed = np.frombuffer(msg.data, dtype=dtype)
+    return Points(**{name: np.ascontiguousarray(packed[name]) for name in names})
 
 
 def encode_tf(sensor_pose: np.ndarray, timestamp_ns: int) -> bytes:

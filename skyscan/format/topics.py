@@ -25,9 +25,9 @@ CONFIG_ATTACHMENT = "config.yaml"
 
 OBJECT_LABELS_SCHEMA = "skyscan.ObjectLabels"
 
-#: Packed layout of one point on ``/lidar/points``: (field, numpy dtype, byte offset, Foxglove type).
-#: 4-byte fields first so every one is aligned; one pad byte makes the stride 28.
-POINT_LAYOUT: tuple[tuple[str, str, int, int], ...] = (
+#: Packed layout of one point on ``/lidar/points`` in format 1.0: (field, numpy dtype, byte offset,
+#: Foxglove type). 4-byte fields first so every one is aligned; one pad byte makes the stride 28.
+POINT_LAYOUT_1_0: tuple[tuple[str, str, int, int], ...] = (
     ("x", "<f4", 0, PackedElementField.FLOAT32),
     ("y", "<f4", 4, PackedElementField.FLOAT32),
     ("z", "<f4", 8, PackedElementField.FLOAT32),
@@ -37,14 +37,22 @@ POINT_LAYOUT: tuple[tuple[str, str, int, int], ...] = (
     ("ring", "<u2", 24, PackedElementField.UINT16),
     ("class_id", "u1", 26, PackedElementField.UINT8),
 )
+#: Format 1.1 adds ``return`` (0 = strongest, 1 = last) in 1.0's pad byte; the stride stays 28.
+POINT_LAYOUT: tuple[tuple[str, str, int, int], ...] = POINT_LAYOUT_1_0 + (
+    ("return", "u1", 27, PackedElementField.UINT8),
+)
 POINT_STRIDE = 28
 
-#: The same layout as one numpy record; ``xyz`` overlays x, y, z as a (3,) sub-array.
+#: Packed field -> :class:`skyscan.frame.Points` attribute, where the names differ.
+POINT_ATTR = {"return": "return_id"}
+
+#: The layout as one numpy record, named by :class:`~skyscan.frame.Points` attribute; ``xyz``
+#: overlays x, y, z as a (3,) sub-array.
 POINT_DTYPE = np.dtype(
     {
-        "names": ["xyz", "intensity", "t_offset_ns", "instance", "ring", "class_id"],
-        "formats": [("<f4", (3,)), "<f4", "<u4", "<u4", "<u2", "u1"],
-        "offsets": [0, 12, 16, 20, 24, 26],
+        "names": ["xyz", "intensity", "t_offset_ns", "instance", "ring", "class_id", "return_id"],
+        "formats": [("<f4", (3,)), "<f4", "<u4", "<u4", "<u2", "u1", "u1"],
+        "offsets": [0, 12, 16, 20, 24, 26, 27],
         "itemsize": POINT_STRIDE,
     }
 )
