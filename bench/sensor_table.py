@@ -95,7 +95,8 @@ def beam_effect(sensor: str, trials: int, span_m: float = 0.6, height_m: float =
 def print_beam_effect(sensor: str, trials: int) -> None:
     table = beam_effect(sensor, trials)
     print(f"drone returns versus range, {sensor}, a 0.6 m drone level with the sensor, {trials} "
-          f"placements each: mean points (share with >= 5; mean of them that are last returns)\n")
+          f"placements each: mean points (share with >= 5; in dual mode, mean of them that are a\n"
+          f"second return, return = 1)\n")
     for background in ("sky", "wall"):
         for material in ("drone", "dark"):
             print(f"\n{material} material ({'0.05-0.35' if material == 'drone' else '0.02-0.05'} albedo), "
