@@ -14,7 +14,8 @@ import numpy as np
 from skyscan.errors import LayoutError
 
 from .config import GroupConfig, MotionConfig
-from .layout import boxes_over_time, check_times, keeps_clear, object_meshes, place, random_drone, random_tree_mesh
+from .layout import (boxes_over_time, check_times, keeps_clear, object_meshes, place, random_drone,
+                     random_tree_mesh)
 from .motion import FlightBox, fly, maneuver_command, ou_command
 from .scene import Body, SceneObject
 from .trajectories import linear, static

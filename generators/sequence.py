@@ -129,6 +129,7 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
 def _echoes(hits: Hits, sweep: SweepGeometry, separation_m: float, dual: bool) -> Echoes:
     """The echoes of every beam's footprint (``sweep.fan`` sub-rays each)."""
     k = sweep.fan
-    strength = hits.reflectivity * hits.cos_incidence * np.tile(sweep.weights.astype(np.float32), len(hits.t) // k)
+    weights = np.tile(sweep.weights.astype(np.float32), len(hits.t) // k)
+    strength = hits.reflectivity * hits.cos_incidence * weights
     return footprint_echoes(hits.t.reshape(-1, k), strength.reshape(-1, k), hits.track_id.reshape(-1, k),
                             hits.class_id.reshape(-1, k), separation_m, dual)

@@ -162,8 +162,9 @@ class PiecewiseAccel:
     """Steps of constant world-frame acceleration (what :mod:`.motion` simulates).
 
     The last step lasts for ever (give it zero acceleration for constant velocity after the
-    flight); before the first, the first step extends backwards. The yaw is the heading of the horizontal velocity (a multirotor faces where it
-    flies); while it hovers (below :data:`HOVER_SPEED_MPS`) the yaw stays as it was.
+    flight); before the first, the first step extends backwards. The yaw is the heading of the
+    horizontal velocity (a multirotor faces where it flies); while it hovers (below
+    :data:`HOVER_SPEED_MPS`) the yaw stays as it was.
 
     Parameters
     ----------
