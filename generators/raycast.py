@@ -7,7 +7,7 @@ moving drone is hit where it is at that instant, not where it was when the sweep
 rays that can reach an object are cast at it: for a static object, the exact cone of rays that meets
 its bounding sphere, found from the sweep's regular azimuth/laser grid without touching other rays;
 for a moving one, a per-step bounding-sphere test. The ground, when present, is the plane z = 0,
-intersected analytically. With a beam footprint (:func:`footprint_pattern`) every ray is cast as a
+intersected analytically. With a beam footprint (:mod:`.beam`) every ray is cast as a
 fan of sub-rays, each keeping its own nearest hit; :mod:`.returns` merges them into echoes.
 """
 
@@ -23,6 +23,7 @@ from embreex.mesh_construction import TriangleMesh
 
 from skyscan.taxonomy import class_by_name
 
+from .beam import subray_directions
 from .meshes import ObjectMesh
 from .scene import SceneObject
 from .sensors import SweepRays
@@ -123,27 +124,6 @@ def embree_mesh(mesh: ObjectMesh) -> EmbreeMesh:
     return em
 
 
-def footprint_pattern(subrays: int, divergence_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Where a beam's sub-rays lie in its footprint, and their share of its energy.
-
-    A Vogel (sunflower) spiral over the footprint disc, whose edge is the beam's 1/e^2 radius
-    (half the full-angle ``divergence_rad``); one sub-ray is the beam's axis.
-
-    Returns
-    -------
-    offset_rad : (K,) angle of each sub-ray off the beam's axis
-    phase_rad : (K,) its direction around the axis
-    weight : (K,) Gaussian energy share, summing to 1
-    """
-    if subrays <= 1:
-        return np.zeros(1), np.zeros(1), np.ones(1)
-    k = np.arange(subrays)
-    u = np.sqrt((k + 0.5) / subrays)  # fraction of the footprint radius
-    offset = u * divergence_rad / 2
-    weight = np.exp(-2 * u**2)
-    return offset, k * np.pi * (3 - np.sqrt(5)), weight / weight.sum()
-
-
 @dataclass(frozen=True, eq=False)
 class SweepGeometry:
     """The rays of one sweep placed in the world by the sensor mount.
@@ -200,18 +180,9 @@ class SweepGeometry:
         dirs = np.ascontiguousarray((d @ R.T).astype(np.float32))
         if divergence_rad <= 0 or subrays <= 1:
             return cls(rays, R, pose[:3, 3].astype(np.float64), dirs, dirs)
-        offset, phase, weight = footprint_pattern(subrays, divergence_rad)
-        # two unit vectors across each beam (sensor frame): horizontal, and up along the beam's face
-        u = np.cross(d, [0.0, 0.0, 1.0])
-        u /= np.linalg.norm(u, axis=1, keepdims=True)
-        v = np.cross(u, d)
-        tan = np.tan(offset)
-        sub = (d[:, None, :] + (tan * np.cos(phase))[None, :, None] * u[:, None, :]
-               + (tan * np.sin(phase))[None, :, None] * v[:, None, :])
-        sub /= np.linalg.norm(sub, axis=2, keepdims=True)
-        cast = np.ascontiguousarray((sub.reshape(-1, 3) @ R.T).astype(np.float32))
-        return cls(rays, R, pose[:3, 3].astype(np.float64), dirs, cast, int(subrays), weight,
-                   float(offset.max()))
+        sub, weight, spread = subray_directions(d, subrays, divergence_rad)
+        cast = np.ascontiguousarray((sub @ R.T).astype(np.float32))
+        return cls(rays, R, pose[:3, 3].astype(np.float64), dirs, cast, int(subrays), weight, spread)
 
     def sub_indices(self, idx: np.ndarray) -> np.ndarray:
         """Indices into ``cast_directions`` of the sub-rays of rays ``idx``."""
@@ -296,11 +267,8 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     w = pos - sweep.origin  # (S, 3) sensor -> object centre at each step
     d = sweep.cast_directions.reshape(len(step_times_s), L, 3)
     along = np.einsum("slj,sj->sl", d, w)
-    w2 = np.einsum("sj,sj->s", w, w)
-    perp2 = w2[:, None] - along**2
+    perp2 = np.einsum("sj,sj->s", w, w)[:, None] - along**2  # every sub-ray is tested itself
     r = obj.radius
-    if sweep.fan > 1:  # a sub-ray off its beam by spread: widen the test sphere by as much
-        r = r + (np.sqrt(w2) + r)[:, None] * np.tan(sweep.spread_rad)
     s_idx, l_idx = np.nonzero((along > -r) & (perp2 < r * r))
     if not len(s_idx):
         return

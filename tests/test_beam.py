@@ -9,11 +9,12 @@ import trimesh
 from skyscan.generators.config import SceneConfig
 from skyscan.generators.layout import random_drone
 from skyscan.generators.meshes import REFLECTIVITY
-from skyscan.generators.raycast import SweepGeometry, footprint_pattern
+from skyscan.generators.beam import footprint_pattern
+from skyscan.generators.raycast import SweepGeometry
 from skyscan.generators.returns import footprint_echoes
 from skyscan.generators.sensors import sensor_model, sweep_rays
 from skyscan.generators.sequence import generate_frames
-from skyscan.generators.trajectories import static
+from skyscan.generators.trajectories import linear, static
 
 from scenes import group, mesh_object
 
@@ -76,8 +77,8 @@ def _plate_and_wall(wall_x: float | None):
     return [plate, wall]
 
 
-def _frame(objs, **beam):
-    g = group(mount={"height_m": SENSOR_Z}, beam=beam)
+def _frame(objs, model: str = "hdl64e", **beam):
+    g = group(model=model, mount={"height_m": SENSOR_Z}, beam=beam)
     (frame,) = generate_frames(g, np.random.SeedSequence(0), objects=objs)
     return frame
 
@@ -160,3 +161,22 @@ def test_dark_drones_are_made_of_the_dark_material():
     lo, hi = REFLECTIVITY["drone_dark"]
     assert all(lo <= b.mesh.reflectivity.min() for b in dark)
     assert not any(random_drone(rng, SceneConfig()).mesh.reflectivity.max() < lo for _ in range(50))
+
+
+@pytest.mark.parametrize("moving", [False, True])
+def test_a_target_off_the_beam_axis_but_inside_its_footprint_is_hit(moving):
+    # a 1 cm cube 20 m away, 0.7 mrad above one beam's axis (a VLP-16's next lasers are 35 mrad away): a bare
+    # ray misses it; a 2 mrad footprint (1 mrad radius) of 64 sub-rays reaches it
+    rays = sweep_rays(sensor_model("vlp16"), 10.0)
+    lasers = rays.lasers
+    laser = int(np.argmin(np.abs(rays.elevation_rad)))
+    d = rays.directions[500 * lasers + laser].astype(np.float64)
+    az, el = np.arctan2(d[1], d[0]), np.arcsin(d[2]) + 7e-4
+    centre = 20.0 * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]) + [0, 0, SENSOR_Z]
+    # moving at 1 mm/s: cast by the moving-object path, at each ray's firing time
+    traj = linear(centre, 0.0, 1e-3) if moving else static(centre)
+    cube = mesh_object(trimesh.creation.box(extents=(0.01, 0.01, 0.01)), 1, "cube", traj)
+    assert len(_frame([cube], "vlp16").points) == 0
+    p = _frame([cube], "vlp16", divergence_mrad=2.0, subrays=64).points
+    assert len(p) >= 1 and set(p.instance.tolist()) == {1} and set(p.ring.tolist()) == {laser}
+    assert np.all(p.t_offset_ns == rays.t_offset_ns[500 * lasers])
