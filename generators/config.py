@@ -72,6 +72,14 @@ class BeamConfig:
     returns: Literal["strongest", "dual"] = "strongest"
     echo_separation_m: float = 0.75
 
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.divergence_mrad <= 50.0:
+            raise ValueError(f"divergence_mrad must be in [0, 50], got {self.divergence_mrad}")
+        if not 1 <= self.subrays <= 256:
+            raise ValueError(f"subrays must be in [1, 256], got {self.subrays}")
+        if not self.echo_separation_m > 0:
+            raise ValueError(f"echo_separation_m must be > 0, got {self.echo_separation_m}")
+
 
 @dataclass(frozen=True)
 class SensorConfig:

@@ -180,3 +180,13 @@ def test_a_target_off_the_beam_axis_but_inside_its_footprint_is_hit(moving):
     p = _frame([cube], "vlp16", divergence_mrad=2.0, subrays=64).points
     assert len(p) >= 1 and set(p.instance.tolist()) == {1} and set(p.ring.tolist()) == {laser}
     assert np.all(p.t_offset_ns == rays.t_offset_ns[500 * lasers])
+
+
+def test_a_bad_beam_config_is_one_error_naming_the_key(tmp_path):
+    from skyscan.errors import ConfigError
+    from skyscan.generators.presets import resolve
+
+    path = tmp_path / "bad.yaml"
+    path.write_text("preset: tiny\nsensor:\n  beam: {divergence_mrad: 2.0, subrays: 0}\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml: .*subrays must be in \[1, 256\], got 0"):
+        resolve(path)
