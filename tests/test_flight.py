@@ -149,3 +149,18 @@ def test_every_pair_of_objects_keeps_the_margin_at_every_firing_time(scenario, s
     for o, b in zip(objs, boxes):
         assert np.all(b[:, 0, 2] >= 0.0)  # nothing below the ground
         assert np.all(np.abs(b[:, :, :2]) <= 12.0 + 1e-9)  # inside the field
+
+
+@pytest.mark.parametrize("scenario", ["linear", "maneuver"])
+def test_generated_drones_of_a_minute_keep_their_1_m_band_and_the_field(scenario):
+    # the scenario's wiring: the band and field from the config, the drone's reach and height
+    g = from_dict(GroupConfig, {"name": "x", "scenario": scenario, "frames": 600, "background": False,
+                                "scene": {"drones": [3, 3]},
+                                "motion": {"speed_mps": [6.0, 12.0], "altitude_m": [5.5, 6.5]}})
+    t = np.arange(0.0, 60.0, 0.01)
+    for seed in range(4):
+        for o in build_objects(np.random.default_rng(seed), g, 60.0, np.array([0.0, 60.0])):
+            b = _vertex_boxes(o, t)
+            z = o.trajectory.position(t)[:, 2]
+            assert z.min() >= 5.5 - 1e-9 and z.max() <= 6.5 + 1e-9
+            assert np.all(np.abs(b[:, :, :2]) <= 25.0 + 1e-9) and np.all(b[:, 0, 2] > 0.0)
