@@ -25,6 +25,8 @@ def dataset_summary(root: Path, min_points: int = 5) -> dict:
     m = ds.manifest
     classes = {name: {k: int(v) for k, v in row.items()}
                for name, row in ds.summary(min_points).iterrows()}
+    for c in classes.values():
+        c["scanned_fraction"] = c["scanned"] / c["labels"] if c["labels"] else 0.0
     return {
         "name": m.name, "dataset_version": m.dataset_version, "format_version": m.format_version,
         "skyscan_version": m.skyscan_version, "preset": m.preset, "seed": m.seed,
@@ -50,18 +52,20 @@ def format_summary(s: dict) -> str:
         f"frames    {s['frames']}",
         f"points    {s['points']}",
         "",
-        f"{'class':<10} {'role':<8} {'tracks':>8} {'labels':>8} {'visible':>8} {'scanned':>8} {'points':>10}",
+        f"{'class':<10} {'role':<8} {'tracks':>8} {'labels':>8} {'visible':>8} {'scanned':>8} {'points':>10} "
+        f"{'scanned%':>9}",
     ]
     total = {k: 0 for k in ("tracks", "labels", "visible", "scanned", "points")}
     for name, c in s["classes"].items():
         lines.append(f"{name:<10} {_role(name):<8} {c['tracks']:>8} {c['labels']:>8} {c['visible']:>8} "
-                     f"{c['scanned']:>8} {c['points']:>10}")
+                     f"{c['scanned']:>8} {c['points']:>10} {c['scanned_fraction']:>9.1%}")
         for k in total:
             total[k] += c[k]
+    share = total["scanned"] / total["labels"] if total["labels"] else 0.0
     lines.append(f"{'all':<10} {'':<8} {total['tracks']:>8} {total['labels']:>8} {total['visible']:>8} "
-                 f"{total['scanned']:>8} {total['points']:>10}")
+                 f"{total['scanned']:>8} {total['points']:>10} {share:>9.1%}")
     lines.append(f"(labels: object-frames; visible: with >= 1 point; scanned: with >= "
-                 f"{s['min_points']} points)")
+                 f"{s['min_points']} points; scanned%: scanned / labels)")
     if s.get("confusers"):
         lines.append(f"(confusers: drone-sized not-drones: {', '.join(s['confusers'])}; the binary task "
                      "is drone vs everything else)")

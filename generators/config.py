@@ -5,12 +5,12 @@ when a config is loaded (the block at the end of this module).
 Not every number of a dataset is a field. Constants in code: the sensor models' geometry
 (``sensors.py``); the materials' reflectivity ranges and the shapes' proportions (``meshes.py``);
 the ground's reflectivity, 0.2 (``raycast.GROUND_REFLECTIVITY``); and the shape of the scenarios'
-motion (``scenarios.py``): manoeuvre legs of 0.8-2 s, speed changes of 1-3 m/s^2 kept within half
-the lowest and 1.5 times the highest ``speed_mps``, climbs of 0.5-1.5 m/s^2, a start heading
-0.3 rad (s.d.) off the tangent for ``linear`` and ``maneuver``, crossing headings 0.1 rad off their
-even spread, the canopy 0.1 rad off the mount's yaw, a canopy pass at 72.5 % of the tree's height
-(the canopy's centre), a range sweep 0.1 m (s.d.) off the sensor's height, and the jitter's turn
-and climb parts at 1/10 and 1/3 of ``jitter_mps2``. Changing any of them changes the generator's
+motion (``scenarios.py``, ``motion.py``): flights simulated in steps of ``FLIGHT_STEP_S`` with a
+ground clearance of ``GROUND_CLEARANCE_M``, a start heading off the tangent for ``linear`` and
+``maneuver``, crossing headings 0.1 rad off their even spread, the canopy 0.1 rad off the mount's
+yaw, a canopy pass at 72.5 % of the tree's height (the canopy's centre), a range sweep 0.1 m (s.d.)
+off the sensor's height, and the confusers' shapes and flapping cycles (``confusers.py``,
+``birds.py``). Changing any of them changes the generator's
 output, and so calls for a new ``dataset_version``.
 """
 
@@ -72,8 +72,37 @@ class NoiseConfig:
 
 
 @dataclass(frozen=True)
+class BeamConfig:
+    """The beam's footprint and which returns a firing reports.
+
+    ``divergence_mrad`` > 0 gives every beam a footprint (full angle; the HDL-64E's is about 2 mrad,
+    4 cm at 20 m) sampled by ``subrays`` sub-rays spread over it with a Gaussian energy profile
+    (1/e^2 at the footprint's edge). Sub-ray hits less than ``echo_separation_m`` apart in range
+    merge into one echo, whose range is their energy-weighted mean and whose strength is the
+    footprint's energy on them (albedo x cos(incidence) x weight): a beam half on a drone's arm
+    returns half the energy, and an edge between two near surfaces a mixed range. 0 (the default)
+    casts one ray per firing. ``returns``: ``strongest`` reports each firing's strongest echo;
+    ``dual`` also its last (or, when the strongest is the last, its second strongest), as the
+    HDL-64E and VLP-16 dual-return modes do; a second echo needs a footprint, so divergence > 0.
+    """
+
+    divergence_mrad: float = 0.0
+    subrays: int = 4
+    returns: Literal["strongest", "dual"] = "strongest"
+    echo_separation_m: float = 0.75
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.divergence_mrad <= 50.0:
+            raise ValueError(f"divergence_mrad must be in [0, 50], got {self.divergence_mrad}")
+        if not 1 <= self.subrays <= 256:
+            raise ValueError(f"subrays must be in [1, 256], got {self.subrays}")
+        if not self.echo_separation_m > 0:
+            raise ValueError(f"echo_separation_m must be > 0, got {self.echo_separation_m}")
+
+
+@dataclass(frozen=True)
 class SensorConfig:
-    """Which sensor, how fast it spins, where it stands, and its noise.
+    """Which sensor, how fast it spins, where it stands, its noise and its beam.
 
     ``min_range_m`` / ``max_range_m`` of None take the model's own (HDL-64E: 0.9-120 m).
     """
@@ -84,6 +113,7 @@ class SensorConfig:
     max_range_m: float | None = None
     mount: MountConfig = field(default_factory=MountConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
+    beam: BeamConfig = field(default_factory=BeamConfig)
 
 
 @dataclass(frozen=True)
@@ -157,6 +187,9 @@ class SceneConfig:
     ``landing_gear_fraction`` with landing gear, each held at a flight attitude: tilted by an angle
     from ``drone_tilt_deg`` about a random horizontal axis (a drone holding station in wind, or
     banking). ``confusers``: birds, balloons and clutter.
+    A share ``dark_drone_fraction`` of the drones is made of the dark material (matte black, carbon:
+    ``meshes.REFLECTIVITY["drone_dark"]``), which fades out of the detection model at a shorter
+    range.
     """
 
     field_size_m: float = 50.0
@@ -175,6 +208,7 @@ class SceneConfig:
     drone_altitude_m: tuple[float, float] = (0.5, 12.5)
     drone_span_m: tuple[float, float] = (0.3, 1.2)
     hexacopter_fraction: float = 0.3
+    dark_drone_fraction: float = 0.0
     drone_pool_size: int = 64
     drone_pool_seed: int = 0
     airframes: tuple[Airframe, ...] = ()
@@ -198,7 +232,14 @@ class MotionConfig:
     trunk axis the straight path passes (on the far side of the tree from the sensor), as a
     fraction of the canopy's radius: 0 goes through the trunk, 1 grazes the canopy's outline; the
     default 0.3-0.7 crosses the outer half of the canopy, among the leaves.
-    ``jitter_mps2``: the random accelerations that make "nearly constant" velocity.
+    Flights (``linear``, ``maneuver``) stay inside the field and their altitude band at every
+    instant (:mod:`skyscan.generators.motion`): ``linear`` is nearly constant velocity, its
+    deviation from the mean an Ornstein-Uhlenbeck process reverting at ``ou_theta_per_s`` with a
+    stationary standard deviation of ``ou_sigma_mps`` per horizontal axis (``ou_sigma_climb_mps``
+    vertically) and its altitude reverting to the start at ``altitude_reversion_per_s``; at the
+    field's edge it turns back at ``turn_accel_mps2``. ``maneuver`` climbs at ``climb_mps``.
+    Either brakes at ``brake_accel_mps2`` (horizontal; half that vertically) where it must, and
+    accelerates at no more than ``max_accel_mps2`` per axis.
     """
 
     speed_mps: tuple[float, float] = (4.0, 12.0)
@@ -208,7 +249,14 @@ class MotionConfig:
     crossing_altitude_gap_m: float = 1.2
     canopy_offset: tuple[float, float] = (0.3, 0.7)
     turn_rate_dps: tuple[float, float] = (20.0, 60.0)
-    jitter_mps2: float = 0.3
+    ou_theta_per_s: float = 0.5
+    ou_sigma_mps: float = 0.3
+    ou_sigma_climb_mps: float = 0.1
+    altitude_reversion_per_s: float = 0.3
+    turn_accel_mps2: float = 3.0
+    brake_accel_mps2: float = 6.0
+    max_accel_mps2: float = 8.0
+    climb_mps: tuple[float, float] = (0.5, 1.5)
 
 
 @dataclass(frozen=True)
@@ -317,11 +365,16 @@ register_checks(SceneConfig, _fits_the_field, field_size_m=positive, sensor_clea
                 leaf_size_m=positive, tree_pool_size=at_least(0), tree_pool_seed=at_least(0),
                 drone_altitude_m=ordered(at_least(0)), drone_span_m=_size,
                 hexacopter_fraction=probability, drone_pool_size=at_least(0),
-                drone_pool_seed=at_least(0), margin_m=at_least(0), max_tries=at_least(1))
+                drone_pool_seed=at_least(0), margin_m=at_least(0), max_tries=at_least(1),
+                dark_drone_fraction=probability, payload_fraction=probability,
+                landing_gear_fraction=probability, drone_tilt_deg=ordered(at_least(0)))
 register_checks(MotionConfig, speed_mps=ordered(at_least(0)), range_m=_size,
                 altitude_m=optional(ordered(at_least(0))), drones=ordered(at_least(1)),
                 crossing_altitude_gap_m=at_least(0), canopy_offset=ordered(at_least(0)),
-                turn_rate_dps=ordered(at_least(0)), jitter_mps2=at_least(0))
+                turn_rate_dps=ordered(at_least(0)), ou_theta_per_s=at_least(0),
+                ou_sigma_mps=at_least(0), ou_sigma_climb_mps=at_least(0),
+                altitude_reversion_per_s=at_least(0), turn_accel_mps2=positive,
+                brake_accel_mps2=positive, max_accel_mps2=positive, climb_mps=ordered(at_least(0)))
 register_checks(GroupConfig, name=safe_name, count=at_least(0), frames=between(1, MAX_FRAMES))
 register_checks(GeneratorConfig, _sequence_count, seed=at_least(0), train_fraction=probability)
 

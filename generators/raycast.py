@@ -7,14 +7,15 @@ moving drone is hit where it is at that instant, not where it was when the sweep
 rays that can reach an object are cast at it: for a static object, the exact cone of rays that meets
 its bounding sphere, found from the sweep's regular azimuth/laser grid without touching other rays;
 for a moving one, a per-step bounding-sphere test. The ground, when present, is the plane z = 0,
-intersected analytically.
+intersected analytically. With a beam footprint (:mod:`.beam`) every ray is cast as a
+fan of sub-rays, each keeping its own nearest hit; :mod:`.returns` merges them into echoes.
 """
 
 from __future__ import annotations
 
 import os
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from embreex import rtcore, rtcore_scene
@@ -22,6 +23,7 @@ from embreex.mesh_construction import TriangleMesh
 
 from skyscan.taxonomy import class_by_name
 
+from .beam import subray_directions
 from .meshes import ObjectMesh
 from .scene import SceneObject
 from .sensors import SweepRays
@@ -126,6 +128,9 @@ def embree_mesh(mesh: ObjectMesh) -> EmbreeMesh:
 class SweepGeometry:
     """The rays of one sweep placed in the world by the sensor mount.
 
+    With a beam footprint every ray is cast as ``fan`` sub-rays; ``cast_directions`` holds them
+    ray-major (sub-ray k of ray i at ``i * fan + k``), and ``fan = 1`` casts the rays themselves.
+
     Attributes
     ----------
     rays : SweepRays
@@ -136,39 +141,65 @@ class SweepGeometry:
         Sensor position in the world.
     directions : float32 (N, 3)
         World-frame ray directions.
+    cast_directions : float32 (N * fan, 3)
+        World-frame directions of what is cast.
+    fan : int
+        Sub-rays per ray.
+    weights : (fan,)
+        Each sub-ray's share of its beam's energy.
+    spread_rad : float
+        Largest angle of a sub-ray off its ray.
     """
 
     rays: SweepRays
     rotation: np.ndarray
     origin: np.ndarray
     directions: np.ndarray
+    cast_directions: np.ndarray
+    fan: int = 1
+    weights: np.ndarray = field(default_factory=lambda: np.ones(1))
+    spread_rad: float = 0.0
 
     @classmethod
-    def cached(cls, rays: SweepRays, pose: np.ndarray) -> "SweepGeometry":
-        """:meth:`from_pose`, remembered for the last few (rays, pose) pairs of this process."""
-        key = (id(rays), np.asarray(pose, float).tobytes())
+    def cached(cls, rays: SweepRays, pose: np.ndarray, divergence_rad: float = 0.0,
+               subrays: int = 1) -> "SweepGeometry":
+        """:meth:`from_pose`, remembered for the last few (rays, pose, beam) of this process."""
+        key = (id(rays), np.asarray(pose, float).tobytes(), float(divergence_rad), int(subrays))
         sweep = _SWEEPS.get(key)
         if sweep is None or sweep.rays is not rays:
             if len(_SWEEPS) >= 8:
                 _SWEEPS.pop(next(iter(_SWEEPS)))
-            sweep = _SWEEPS[key] = cls.from_pose(rays, pose)
+            sweep = _SWEEPS[key] = cls.from_pose(rays, pose, divergence_rad, subrays)
         return sweep
 
     @classmethod
-    def from_pose(cls, rays: SweepRays, pose: np.ndarray) -> "SweepGeometry":
+    def from_pose(cls, rays: SweepRays, pose: np.ndarray, divergence_rad: float = 0.0,
+                  subrays: int = 1) -> "SweepGeometry":
         R = pose[:3, :3]
-        dirs = np.ascontiguousarray((rays.directions.astype(np.float64) @ R.T).astype(np.float32))
-        return cls(rays, R, pose[:3, 3].astype(np.float64), dirs)
+        d = rays.directions.astype(np.float64)
+        dirs = np.ascontiguousarray((d @ R.T).astype(np.float32))
+        if divergence_rad <= 0 or subrays <= 1:
+            return cls(rays, R, pose[:3, 3].astype(np.float64), dirs, dirs)
+        sub, weight, spread = subray_directions(d, subrays, divergence_rad)
+        cast = np.ascontiguousarray((sub @ R.T).astype(np.float32))
+        return cls(rays, R, pose[:3, 3].astype(np.float64), dirs, cast, int(subrays), weight, spread)
+
+    def sub_indices(self, idx: np.ndarray) -> np.ndarray:
+        """Indices into ``cast_directions`` of the sub-rays of rays ``idx``."""
+        if self.fan == 1:
+            return idx
+        return (idx[:, None] * self.fan + np.arange(self.fan)[None, :]).ravel()
 
     def cone(self, centre: np.ndarray, radius: float) -> np.ndarray:
-        """Indices of the rays whose direction lies within the cone that meets the sphere
-        (``centre`` in the world, ``radius``), each once; found per laser from the azimuth grid."""
+        """Indices of the rays whose direction (or any of its sub-rays') lies within the cone that
+        meets the sphere (``centre`` in the world, ``radius``), each once; found per laser from the
+        azimuth grid."""
         rays = self.rays
         c = self.rotation.T @ (np.asarray(centre, float) - self.origin)
         dist = float(np.linalg.norm(c))
         if dist <= radius * 1.001:
             return np.arange(rays.steps * rays.lasers)
-        beta = np.arcsin(radius / dist)
+        beta = np.arcsin(radius / dist) + self.spread_rad
         theta = np.arcsin(c[2] / dist)
         phi = np.arctan2(c[1], c[0])
         el = rays.elevation_rad
@@ -209,12 +240,12 @@ def cast_static(hits: Hits, obj: SceneObject, sweep: SweepGeometry, max_t: float
     """Cast the rays that can reach a non-moving object into its local frame."""
     R, c = obj.pose([0.0])
     R, c = R[0], c[0]
-    idx = sweep.cone(c, obj.radius)
+    idx = sweep.sub_indices(sweep.cone(c, obj.radius))
     if not len(idx):
         return
     # into the local frame: x_local = R^T (x - c) / scale; the ray parameter t is unchanged
     inv = 1.0 / obj.scale
-    d_local = np.take(sweep.directions, idx, axis=0) @ (inv * R).astype(np.float32)  # rows: R^T d / s
+    d_local = np.take(sweep.cast_directions, idx, axis=0) @ (inv * R).astype(np.float32)  # rows: R^T d / s
     o_local = np.empty_like(d_local)
     o_local[:] = (inv * R.T @ (sweep.origin - c)).astype(np.float32)
     em = embree_mesh(obj.mesh)
@@ -226,8 +257,12 @@ def cast_static(hits: Hits, obj: SceneObject, sweep: SweepGeometry, max_t: float
 
 def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s: np.ndarray,
                 max_t: float) -> None:
-    """Cast a moving object at each ray's firing time (``step_times_s``: (S,) absolute, s)."""
-    L = sweep.rays.lasers
+    """Cast a moving object at each ray's firing time (``step_times_s``: (S,) absolute, s).
+
+    The object's pose comes from ``obj.pose(t)`` alone, so any motion (a trajectory, moving
+    parts) is cast the same way.
+    """
+    L = sweep.rays.lasers * sweep.fan  # what is cast per firing step
     R, pos = obj.pose(step_times_s)
     w = pos - sweep.origin  # (S, 3) sensor -> object centre at each step
     r = obj.radius
@@ -239,7 +274,7 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     steps = np.flatnonzero((dist <= r) | (np.einsum("sj,sj->s", mean, w) >= dist * np.cos(np.minimum(reach, np.pi))))
     if not len(steps):
         return
-    d = sweep.directions.reshape(len(step_times_s), L, 3)[steps]
+    d = sweep.cast_directions.reshape(len(step_times_s), L, 3)[steps]  # every sub-ray is tested
     ws = w[steps]
     along = np.einsum("slj,sj->sl", d, ws)
     perp2 = np.einsum("sj,sj->s", ws, ws)[:, None] - along**2
@@ -262,11 +297,13 @@ _FANS: "weakref.WeakKeyDictionary[SweepGeometry, tuple[np.ndarray, np.ndarray]]"
 
 
 def step_fans(sweep: SweepGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """Per firing step: the unit mean direction (S, 3) of its lasers and the largest angle (S,) rad
-    of any of them from it (with a small allowance for float32 directions); cached per sweep."""
+    """Per firing step: the unit mean direction (S, 3) of its rays (sub-rays included) and the
+    largest angle (S,) rad of any of them from it (with a small allowance for float32 directions);
+    cached per sweep."""
     fans = _FANS.get(sweep)
     if fans is None:
-        d = sweep.directions.reshape(sweep.rays.steps, sweep.rays.lasers, 3).astype(np.float64)
+        d = sweep.cast_directions.reshape(sweep.rays.steps, sweep.rays.lasers * sweep.fan, 3)
+        d = d.astype(np.float64)
         mean = d.sum(axis=1)
         mean /= np.maximum(np.linalg.norm(mean, axis=1, keepdims=True), 1e-12)
         cos = np.clip(np.einsum("slj,sj->sl", d, mean), -1.0, 1.0)
@@ -276,7 +313,7 @@ def step_fans(sweep: SweepGeometry) -> tuple[np.ndarray, np.ndarray]:
 
 def cast_ground(hits: Hits, sweep: SweepGeometry, max_t: float) -> None:
     """The ground plane z = 0, analytically."""
-    dz = sweep.directions[:, 2].astype(np.float64)
+    dz = sweep.cast_directions[:, 2].astype(np.float64)
     idx = np.flatnonzero(dz < -1e-9)
     t = (-sweep.origin[2] / dz[idx]).astype(np.float32)
     ok = (t > 0) & (t < max_t)

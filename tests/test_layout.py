@@ -56,7 +56,8 @@ def test_background_avoids_the_swept_path_of_moving_drones():
     for m in movers:
         for o in objs:
             if not o.moving:
-                assert not boxes_overlap(m.world_bounds(times), o.world_bounds(0.0), g.scene.margin_m)
+                for t in np.linspace(0.0, 2.0, 401):
+                    assert not boxes_overlap(m.world_bounds(t), o.world_bounds(0.0), g.scene.margin_m)
 
 
 def test_turning_trajectory_matches_the_circle_by_hand():
@@ -88,6 +89,16 @@ def test_every_preset_resolves():
     for name in names:
         cfg, _ = resolve(name)
         assert cfg.groups
+
+
+def test_paper_preset_uses_the_papers_classes_only():
+    # sections 2 and 4: trees, cubes, cylinders, prisms, pyramids, tori and drones; no sphere
+    paper, _ = resolve("paper")
+    assert set(paper.groups[0].scene.primitive_kinds) == {"cube", "cylinder", "prism", "pyramid", "torus"}
+    g = paper.groups[0]
+    kinds = {o.mesh.kind for seed in range(12)
+             for o in build_objects(np.random.default_rng(seed), g, 0.1, np.array([0.0, 0.1]))}
+    assert "sphere" not in kinds and {"cube", "torus", "quadcopter"} <= kinds
 
 
 def test_user_yaml_overrides_a_preset(tmp_path):
