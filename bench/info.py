@@ -26,7 +26,7 @@ def dataset_summary(root: Path, min_points: int = 5) -> dict:
     classes = {name: {k: int(v) for k, v in row.items()}
                for name, row in ds.summary(min_points).iterrows()}
     for c in classes.values():
-        c["scanned_fraction"] = c["scanned"] / c["labels"] if c["labels"] else 0.0
+        c["scanned_fraction"] = _share(c["scanned"], c["labels"])
     return {
         "name": m.name, "dataset_version": m.dataset_version, "format_version": m.format_version,
         "skyscan_version": m.skyscan_version, "preset": m.preset, "seed": m.seed,
@@ -35,6 +35,10 @@ def dataset_summary(root: Path, min_points: int = 5) -> dict:
         "splits": {k: len(v) for k, v in m.splits.items()}, "min_points": min_points,
         "classes": classes, "confusers": [n for n in classes if n in CONFUSER_NAMES],
     }
+
+
+def _share(part: int, whole: int) -> float:
+    return part / whole if whole else 0.0
 
 
 def _role(name: str) -> str:
@@ -58,10 +62,10 @@ def format_summary(s: dict) -> str:
     total = {k: 0 for k in ("tracks", "labels", "visible", "scanned", "points")}
     for name, c in s["classes"].items():
         lines.append(f"{name:<10} {_role(name):<8} {c['tracks']:>8} {c['labels']:>8} {c['visible']:>8} "
-                     f"{c['scanned']:>8} {c['points']:>10} {c['scanned_fraction']:>9.1%}")
+                     f"{c['scanned']:>8} {c['points']:>10} {_share(c['scanned'], c['labels']):>9.1%}")
         for k in total:
             total[k] += c[k]
-    share = total["scanned"] / total["labels"] if total["labels"] else 0.0
+    share = _share(total["scanned"], total["labels"])
     lines.append(f"{'all':<10} {'':<8} {total['tracks']:>8} {total['labels']:>8} {total['visible']:>8} "
                  f"{total['scanned']:>8} {total['points']:>10} {share:>9.1%}")
     lines.append(f"(labels: object-frames; visible: with >= 1 point; scanned: with >= "

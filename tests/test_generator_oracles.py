@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from skyscan.config import from_dict
 from skyscan.format import Dataset
+from skyscan.generators.dataset import TRACK_STRIDE
 from skyscan.generators.config import GroupConfig, SceneConfig
 from skyscan.generators.dataset import generate_dataset, splits
 from skyscan.generators.dataset import test_pools as with_test_pools
@@ -215,8 +216,11 @@ def test_test_sequences_are_drawn_from_their_own_pools_in_the_files(pooled):
     seeds = np.random.SeedSequence(cfg.seed).spawn(4)
     g = cfg.groups[0]
     for i, sid in enumerate(ds.sequence_ids):
-        (want,) = generate_frames(with_test_pools(g) if sid in test else g, seeds[i])
-        (other,) = generate_frames(g if sid in test else with_test_pools(g), seeds[i])
+        # sequence i numbers its tracks from i * TRACK_STRIDE, so that ids are unique in the dataset
+        (want,) = generate_frames(with_test_pools(g) if sid in test else g, seeds[i],
+                                  track_offset=i * TRACK_STRIDE)
+        (other,) = generate_frames(g if sid in test else with_test_pools(g), seeds[i],
+                                   track_offset=i * TRACK_STRIDE)
         (got,) = ds.frames(sid)
         assert got.points.equals(want.points), sid
         assert not got.points.equals(other.points), sid  # the pools do make a difference

@@ -20,10 +20,11 @@ from skyscan.rotations import matrix_from_quat
 
 # PointField datatypes (sensor_msgs/msg/PointField): UINT8 2, UINT16 4, UINT32 6, FLOAT32 7
 WANT_FIELDS = [("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("intensity", 12, 7), ("t_offset_ns", 16, 6),
-               ("instance", 20, 6), ("ring", 24, 4), ("class_id", 26, 2)]
-WANT_DTYPE = np.dtype({"names": ["x", "y", "z", "intensity", "t_offset_ns", "instance", "ring", "class_id"],
-                       "formats": ["<f4", "<f4", "<f4", "<f4", "<u4", "<u4", "<u2", "u1"],
-                       "offsets": [0, 4, 8, 12, 16, 20, 24, 26], "itemsize": 28})
+               ("instance", 20, 6), ("ring", 24, 4), ("class_id", 26, 2), ("return", 27, 2)]
+WANT_DTYPE = np.dtype({"names": ["x", "y", "z", "intensity", "t_offset_ns", "instance", "ring", "class_id",
+                                 "return"],
+                       "formats": ["<f4", "<f4", "<f4", "<f4", "<u4", "<u4", "<u2", "u1", "u1"],
+                       "offsets": [0, 4, 8, 12, 16, 20, 24, 26, 27], "itemsize": 28})
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +65,7 @@ def test_export_reads_back_with_mcap_ros2_field_by_field(exported):
         for col in ("intensity", "t_offset_ns", "instance", "ring", "class_id"):
             np.testing.assert_array_equal(packed[col], getattr(p, col))
             assert packed[col].dtype == getattr(p, col).dtype
+        np.testing.assert_array_equal(packed["return"], p.return_id)
         (tr,) = msgs["/tf"][i][1].transforms
         assert (tr.header.frame_id, tr.child_frame_id) == ("world", "lidar")
         q, t = tr.transform.rotation, tr.transform.translation
