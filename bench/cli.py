@@ -172,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--scans", type=int, default=None, help="how many scans to time")
     pf.add_argument("--repeat", type=int, default=3, help="timed repetitions; the best is reported")
     pf.add_argument("--json", type=Path, default=None, help="also write the figures to this file")
+    pf.add_argument("--detector", type=Path, default=None, help="detector checkpoint (perf pipeline)")
     pf.set_defaults(func=_cmd_perf)
     return p
 

@@ -6,6 +6,10 @@
 ``io``
     Frames and MB per second reading a dataset through skyscan against raw ``mcap`` iteration of
     the same files, plus file size per frame.
+``pipeline``
+    Frames per second end to end (segment, describe, classify, track) of each tracking pipeline,
+    p50 / p95 per frame and per stage, and the real-time factor against the sensor's 10 Hz; the
+    detection-only ``rbnn-voxnet`` runs interleaved with them, frame by frame, as the reference.
 """
 
 from __future__ import annotations
@@ -154,6 +158,85 @@ def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
     return out
 
 
+PIPELINES = ("rbnn-voxnet-kf", "rbnn-voxnet-corr", "rbnn-voxnet-ukf", "rbnn-voxnet-imm")
+
+
+def perf_pipeline(dataset: Path, detector: Path, frames: int | None = None, repeat: int = 3,
+                  sensor_hz: float = 10.0) -> dict:
+    """Per-frame wall time of each tracking pipeline and the detection-only reference.
+
+    The frames are read into memory first (reading is not timed); each repeat runs every sequence
+    through every method, the methods taking turns frame by frame, so that all see the same load.
+    """
+    from skyscan.format import Dataset
+    from skyscan.registry import methods as registry
+
+    from ..methods.pipelines import RbnnVoxNet
+
+    ds = Dataset(dataset)
+    seqs, n = [], 0
+    for sid in ds.sequence_ids:
+        fr = list(ds.frames(sid))
+        if frames is not None:
+            fr = fr[:max(0, frames - n)]
+        if fr:
+            seqs.append(fr)
+            n += len(fr)
+    if not n:
+        raise NotAvailableError(f"perf pipeline: {dataset} has no frames")
+    names = ("rbnn-voxnet",) + PIPELINES
+    made = {"rbnn-voxnet": RbnnVoxNet.from_checkpoint(detector)}
+    for name in PIPELINES:
+        made[name] = registry.create(name, detector_checkpoint=str(detector)).fit([])
+    per_repeat = {k: [] for k in names}
+    frame_s = {k: [] for k in names}
+    stage_s = {k: {} for k in names}
+    for _ in range(repeat):
+        totals = dict.fromkeys(names, 0.0)
+        for seq in seqs:
+            for m in made.values():
+                m.reset()
+            for frame in seq:
+                for name in names:
+                    t0 = time.perf_counter()
+                    res = made[name].step(frame)
+                    dt = time.perf_counter() - t0
+                    totals[name] += dt
+                    frame_s[name].append(dt)
+                    for stage, v in res.timings.items():
+                        stage_s[name].setdefault(stage, []).append(v)
+        for name in names:
+            per_repeat[name].append(n / totals[name])
+    out = {"dataset": str(dataset), "frames": n, "repeat": repeat, "sensor_hz": sensor_hz,
+           "torch_threads": int(__import__("torch").get_num_threads()), "methods": {}}
+    ref_fps = float(np.median(per_repeat["rbnn-voxnet"]))
+    for name in names:
+        fps = np.array(per_repeat[name])
+        t = np.array(frame_s[name])
+        out["methods"][name] = {
+            "fps_min": float(fps.min()), "fps_median": float(np.median(fps)), "fps_max": float(fps.max()),
+            "frame_ms_p50": float(np.percentile(t, 50) * 1e3), "frame_ms_p95": float(np.percentile(t, 95) * 1e3),
+            "realtime_factor": float(np.median(fps) / sensor_hz),
+            "fps_vs_detection_only": float(np.median(fps) / ref_fps),
+            "stage_ms_p50": {k: float(np.percentile(v, 50) * 1e3) for k, v in stage_s[name].items()},
+            "stage_ms_p95": {k: float(np.percentile(v, 95) * 1e3) for k, v in stage_s[name].items()},
+        }
+    return out
+
+
+def _print_pipeline(res: dict) -> None:
+    print(f"perf pipeline ({res['frames']} frames x {res['repeat']} repeats, torch threads "
+          f"{res['torch_threads']}; real-time factor = fps / {res['sensor_hz']:g} Hz;\n"
+          "  target for rbnn-voxnet-kf: >= 20x real time, p95 < 100 ms)")
+    print(f"  {'method':<18}{'fps min/med/max':>22}{'p50 ms':>9}{'p95 ms':>9}{'x real':>8}{'vs det':>8}"
+          "   stage p50 ms")
+    for name, r in res["methods"].items():
+        stages = " ".join(f"{k}={v:.2f}" for k, v in r["stage_ms_p50"].items())
+        fps = f"{r['fps_min']:.1f}/{r['fps_median']:.1f}/{r['fps_max']:.1f}"
+        print(f"  {name:<18}{fps:>22}{r['frame_ms_p50']:>9.2f}{r['frame_ms_p95']:>9.2f}"
+              f"{r['realtime_factor']:>8.1f}{r['fps_vs_detection_only']:>8.2f}   {stages}")
+
+
 def _print(title: str, rows: dict) -> None:
     print(title)
     for k, v in rows.items():
@@ -168,6 +251,12 @@ def run_perf(args: argparse.Namespace) -> int:
     elif args.what == "io":
         res = perf_io(args.dataset, repeat=args.repeat)
         _print("perf io (ratio = skyscan rate / raw mcap rate, target >= 0.8)", res)
+    elif args.what == "pipeline":
+        if args.dataset is None or args.detector is None:
+            raise NotAvailableError("perf pipeline needs --dataset DIR (e.g. a canopy-pass dataset) and "
+                                    "--detector CHECKPOINT (from skyscan track --train)")
+        res = perf_pipeline(args.dataset, args.detector, frames=args.scans, repeat=args.repeat)
+        _print_pipeline(res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet: it lands with the "
                                 "methods issue")
