@@ -162,7 +162,7 @@ PIPELINES = ("rbnn-voxnet-kf", "rbnn-voxnet-corr", "rbnn-voxnet-ukf", "rbnn-voxn
 
 
 def perf_pipeline(dataset: Path, detector: Path, frames: int | None = None, repeat: int = 3,
-                  sensor_hz: float = 10.0) -> dict:
+                  sensor_hz: float = 10.0, threads: int = 1) -> dict:
     """Per-frame wall time of each tracking pipeline and the detection-only reference.
 
     The frames are read into memory first (reading is not timed); each repeat runs every sequence
@@ -186,8 +186,9 @@ def perf_pipeline(dataset: Path, detector: Path, frames: int | None = None, repe
         raise NotAvailableError(f"perf pipeline: {dataset} has no frames")
     names = ("rbnn-voxnet",) + PIPELINES
     made = {"rbnn-voxnet": RbnnVoxNet.from_checkpoint(detector)}
+    made["rbnn-voxnet"].classifier_.threads = threads  # the same thread setting for all
     for name in PIPELINES:
-        made[name] = registry.create(name, detector_checkpoint=str(detector)).fit([])
+        made[name] = registry.create(name, detector_checkpoint=str(detector), threads=threads).fit([])
     per_repeat = {k: [] for k in names}
     frame_s = {k: [] for k in names}
     stage_s = {k: {} for k in names}
@@ -208,7 +209,7 @@ def perf_pipeline(dataset: Path, detector: Path, frames: int | None = None, repe
         for name in names:
             per_repeat[name].append(n / totals[name])
     out = {"dataset": str(dataset), "frames": n, "repeat": repeat, "sensor_hz": sensor_hz,
-           "torch_threads": int(__import__("torch").get_num_threads()), "methods": {}}
+           "torch_threads": threads, "methods": {}}
     ref_fps = float(np.median(per_repeat["rbnn-voxnet"]))
     for name in names:
         fps = np.array(per_repeat[name])

@@ -71,6 +71,9 @@ class TrackingPipeline(MethodBase):
         The IMM's model switching probability per frame.
     seed : int
         For a detector that ``fit`` trains.
+    threads : int
+        torch threads of the classifier at run time (1: on a busy machine more threads mostly wait
+        for each other - measured 4-10x slower with 2 than with 1 at a load of 15 on 2 cores).
     """
 
     #: which motion model a subclass tracks with
@@ -82,7 +85,7 @@ class TrackingPipeline(MethodBase):
                  update_threshold: float = 0.9, update_rate: float = 0.3, confirm_hits: int = 3,
                  confirm_window: int = 5, max_coast_s: float = 2.0, measurement_sigma_m: float = 0.15,
                  accel_psd: float = 2.0, turn_psd: float = 0.5, jerk_psd: float = 20.0,
-                 switch_prob: float = 0.05, seed: int = 0):
+                 switch_prob: float = 0.05, seed: int = 0, threads: int = 1):
         self.detector_checkpoint = detector_checkpoint
         self.detector = detector
         self.detection_threshold = detection_threshold
@@ -102,6 +105,7 @@ class TrackingPipeline(MethodBase):
         self.jerk_psd = jerk_psd
         self.switch_prob = switch_prob
         self.seed = seed
+        self.threads = threads
 
     # -- building ------------------------------------------------------------------------------
     def _motion(self) -> Any:
@@ -132,6 +136,7 @@ class TrackingPipeline(MethodBase):
         else:
             self.detector_ = RbnnVoxNet(**{"frame": "world", "seed": self.seed, **(self.detector or {})})
             self.detector_.fit(frames)
+        self.detector_.classifier_.threads = self.threads
         self.tracker_ = self._build_tracker()
         return self
 
