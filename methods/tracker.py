@@ -204,7 +204,8 @@ class Tracker:
         for i, j in pairs:
             t, k = waiting[i], keep[j]
             t.state, _ = self.motion.update(t.state, detected.centers[k], self._R)
-            t.template = self.correlation.template(detected.points[k], self._position(t))
+            # centred on the measurement, as a match's position is the template centre's
+            t.template = self.correlation.template(detected.points[k], detected.centers[k])
             t.measured, t.score = True, float(detected.scores[k])
         for j in free:
             k = keep[j]
