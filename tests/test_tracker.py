@@ -155,3 +155,19 @@ def test_frames_out_of_order_are_refused():
     tr.step(DT_NS, scene[0][0], scene[0][1])
     with pytest.raises(ValueError, match="time order"):
         tr.step(DT_NS, scene[1][0], scene[1][1])
+
+
+def test_a_lookalike_outside_the_gate_is_not_taken():
+    # drone A flies +x and vanishes at frame 10; an identical drone B appears 1 m beside where A
+    # would be: inside the search region, outside the gate of A's track
+    rng = np.random.default_rng(7)
+    tr = _tracker(NCVFilter(accel_psd=1.0))
+    tr.reset()
+    for k in range(12):
+        a = np.array([4.0 + 0.4 * k, 0.0, 5.0])
+        q = _quad(rng, a if k < 10 else a + [0.0, 1.0, 0.0])
+        score = 0.9 if k < 10 else 0.1  # B is no detection either, only a correlation lookalike
+        tracks = tr.step(k * DT_NS, q, Detected(q.mean(0)[None], np.array([score]), (q,)))
+        if k >= 10:  # (as it coasts its gate widens, and two frames later it would take B)
+            assert [t.status for t in tracks] == ["coasting"]
+            assert abs(tracks[0].position[1]) < 0.3
