@@ -100,7 +100,11 @@ def run_protocol(datasets: list[Path], method_names: list[str], detector: Path, 
     total = sum(len(d.sequence_ids) for d in sets) * len(method_names)
     bar = progress(total, "track")
     for name in method_names:
-        method = registry.create(name, detector_checkpoint=str(detector), **params).fit([])
+        try:
+            method = registry.create(name, detector_checkpoint=str(detector), **params)
+        except TypeError as e:  # an unknown --param
+            raise ProtocolError(f"{name}: {e}") from None
+        method.fit([])
         per_seq, scores, frame_times = {}, [], []
         for ds in sets:
             for sid in ds.sequence_ids:

@@ -18,6 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from skyscan.errors import SkyscanError
+
+
+class TrackingError(SkyscanError, ValueError):
+    """Bad tracker parameters or inputs (frames out of order, a tracker used before ``fit``)."""
+
 
 def gated_assignment(cost: np.ndarray, gate: float) -> tuple[list[tuple[int, int]], list[int], list[int]]:
     """Pair rows (tracks) with columns (measurements) at least cost within the gate.
@@ -67,10 +73,10 @@ class Lifecycle:
 
     def __post_init__(self) -> None:
         if not 1 <= self.confirm_hits <= self.confirm_window:
-            raise ValueError(f"need 1 <= confirm_hits <= confirm_window, got "
+            raise TrackingError(f"need 1 <= confirm_hits <= confirm_window, got "
                              f"{self.confirm_hits} of {self.confirm_window}")
         if self.max_coast_s < 0:
-            raise ValueError(f"max_coast_s must be >= 0, got {self.max_coast_s}")
+            raise TrackingError(f"max_coast_s must be >= 0, got {self.max_coast_s}")
 
     def confirms(self, hits: list[bool]) -> bool:
         """Whether a tentative track with this hit history (oldest first, since birth) is confirmed."""

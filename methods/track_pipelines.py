@@ -31,7 +31,7 @@ from skyscan.frame import Frame
 from skyscan.method import MethodBase
 from skyscan.results import FrameResult
 
-from .association import Lifecycle
+from .association import Lifecycle, TrackingError
 from .correlation import CorrelationFilter
 from .imm import IMMFilter
 from .kalman import NCVFilter
@@ -118,7 +118,7 @@ class TrackingPipeline(MethodBase):
             return UKFCoordinatedTurn(accel_psd=self.accel_psd, turn_psd=self.turn_psd)
         if self.motion_model == "imm":
             return IMMFilter(accel_psd=self.accel_psd, jerk_psd=self.jerk_psd, switch_prob=self.switch_prob)
-        raise ValueError(f"unknown motion model {self.motion_model!r}")
+        raise TrackingError(f"unknown motion model {self.motion_model!r}")
 
     def _build_tracker(self) -> Tracker:
         cf = CorrelationFilter(voxel_m=self.voxel_m, template_size_m=self.template_size_m,
@@ -148,7 +148,7 @@ class TrackingPipeline(MethodBase):
     def step(self, frame: Frame) -> FrameResult:
         """Segment, describe, classify, track; timings per stage."""
         if not hasattr(self, "tracker_"):
-            raise RuntimeError(f"{type(self).__name__}: step before fit")
+            raise TrackingError(f"{type(self).__name__}: step before fit")
         det = self.detector_
         t = [time.perf_counter()]
         clusters = det.segment(frame)

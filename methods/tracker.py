@@ -26,7 +26,7 @@ import numpy as np
 
 from skyscan.results import TrackState
 
-from .association import IdSource, Lifecycle, gated_assignment
+from .association import IdSource, Lifecycle, TrackingError, gated_assignment
 from .correlation import CorrelationFilter, Match
 from .kalman import Gaussian, Innovation, innovation
 
@@ -139,7 +139,7 @@ class Tracker:
     def step(self, timestamp_ns: int, points: np.ndarray, detected: Detected) -> tuple[TrackState, ...]:
         """Advance to one frame: world points (N, 3) and its drone detections; the tracks after it."""
         if self._last_ns is not None and timestamp_ns <= self._last_ns:
-            raise ValueError(f"frames must come in time order: {timestamp_ns} ns after {self._last_ns} ns")
+            raise TrackingError(f"frames must come in time order: {timestamp_ns} ns after {self._last_ns} ns")
         dt = 0.0 if self._last_ns is None else (timestamp_ns - self._last_ns) / 1e9
         self._last_ns = timestamp_ns
         for t in self._tracks:

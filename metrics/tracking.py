@@ -28,7 +28,13 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from skyscan.errors import SkyscanError
+
 from .mot import HotaCounts, clear_matches, hota_counts, identity_tp
+
+
+class TrackingInputError(SkyscanError, ValueError):
+    """Tracking ground truth or predictions that cannot be scored (shapes, ids, timestamps)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,12 +61,12 @@ class TrackingFrame:
     def __post_init__(self) -> None:
         g, p = len(self.gt_ids), len(self.pred_ids)
         if np.shape(self.gt_positions) != (g, 3) or np.shape(self.gt_hidden) != (g,):
-            raise ValueError(f"TrackingFrame at {self.timestamp_ns} ns: gt_positions must be ({g}, 3) "
+            raise TrackingInputError(f"TrackingFrame at {self.timestamp_ns} ns: gt_positions must be ({g}, 3) "
                              f"and gt_hidden ({g},)")
         if np.shape(self.pred_positions) != (p, 3):
-            raise ValueError(f"TrackingFrame at {self.timestamp_ns} ns: pred_positions must be ({p}, 3)")
+            raise TrackingInputError(f"TrackingFrame at {self.timestamp_ns} ns: pred_positions must be ({p}, 3)")
         if len(set(map(int, self.pred_ids))) != p or len(set(map(int, self.gt_ids))) != g:
-            raise ValueError(f"TrackingFrame at {self.timestamp_ns} ns: ids must be unique per frame")
+            raise TrackingInputError(f"TrackingFrame at {self.timestamp_ns} ns: ids must be unique per frame")
 
 
 #: name -> (direction, unit, how sequences combine)
@@ -116,10 +122,10 @@ def frame_durations(timestamps_ns: np.ndarray) -> np.ndarray:
     """Seconds (F,) each frame lasts: to the next frame's start; the last, the median interval."""
     t = np.asarray(timestamps_ns, np.int64)
     if len(t) < 2:
-        raise ValueError("tracking metrics need at least two frames to tell time")
+        raise TrackingInputError("tracking metrics need at least two frames to tell time")
     dt = np.diff(t) / 1e9
     if np.any(dt <= 0):
-        raise ValueError("frame timestamps must increase")
+        raise TrackingInputError("frame timestamps must increase")
     return np.append(dt, np.median(dt))
 
 
@@ -158,7 +164,7 @@ def _continuity(matched: list[int | None], hidden: list[bool], dur: np.ndarray):
 def evaluate_sequence(frames: Sequence[TrackingFrame], threshold_m: float = 1.0) -> SequenceScores:
     """All tracking sums of one sequence; see the module docstring for the definitions."""
     if threshold_m <= 0:
-        raise ValueError(f"threshold_m must be > 0, got {threshold_m}")
+        raise TrackingInputError(f"threshold_m must be > 0, got {threshold_m}")
     dur = frame_durations(np.array([f.timestamp_ns for f in frames]))
     args = ([f.gt_ids for f in frames], [f.gt_positions for f in frames],
             [f.pred_ids for f in frames], [f.pred_positions for f in frames], threshold_m)

@@ -7,6 +7,7 @@ import pytest
 
 from skyscan.frame import Frame, ObjectLabel, Points
 from skyscan.registry import methods
+from skyscan.methods.association import TrackingError
 from skyscan.results import FrameResult
 from skyscan.taxonomy import DRONE_ID, class_by_name
 
@@ -105,5 +106,5 @@ def test_pipelines_are_deterministic_and_survive_empty_frames(trained_kf, tmp_pa
 
 
 def test_step_before_fit_is_an_error():
-    with pytest.raises(RuntimeError, match="before fit"):
+    with pytest.raises(TrackingError, match="before fit"):
         methods.create("rbnn-voxnet-kf").step(_flight(n=1)[0][0])
