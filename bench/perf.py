@@ -161,7 +161,7 @@ def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
 PIPELINES = ("rbnn-voxnet-kf", "rbnn-voxnet-corr", "rbnn-voxnet-ukf", "rbnn-voxnet-imm")
 
 
-def perf_pipeline(dataset: Path, detector: Path, frames: int | None = None, repeat: int = 3,
+def perf_tracking(dataset: Path, detector: Path, frames: int | None = None, repeat: int = 3,
                   sensor_hz: float = 10.0, threads: int = 1) -> dict:
     """Per-frame wall time of each tracking pipeline and the detection-only reference.
 
@@ -225,7 +225,7 @@ def perf_pipeline(dataset: Path, detector: Path, frames: int | None = None, repe
     return out
 
 
-def _print_pipeline(res: dict) -> None:
+def _print_tracking(res: dict) -> None:
     print(f"perf pipeline ({res['frames']} frames x {res['repeat']} repeats, torch threads "
           f"{res['torch_threads']}; real-time factor = fps / {res['sensor_hz']:g} Hz;\n"
           "  target for rbnn-voxnet-kf: >= 20x real time, p95 < 100 ms)")
@@ -256,8 +256,8 @@ def run_perf(args: argparse.Namespace) -> int:
         if args.dataset is None or args.detector is None:
             raise NotAvailableError("perf pipeline needs --dataset DIR (e.g. a canopy-pass dataset) and "
                                     "--detector CHECKPOINT (from skyscan track --train)")
-        res = perf_pipeline(args.dataset, args.detector, frames=args.scans, repeat=args.repeat)
-        _print_pipeline(res)
+        res = perf_tracking(args.dataset, args.detector, frames=args.scans, repeat=args.repeat)
+        _print_tracking(res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet: it lands with the "
                                 "methods issue")
