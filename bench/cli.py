@@ -196,6 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--json", type=Path, default=None, help="also write the figures to this file")
     pf.add_argument("--subrays", type=int, default=0,
                     help="perf generate: a 2 mrad beam footprint of this many sub-rays (0 = off)")
+    pf.add_argument("--detector", type=Path, default=None, help="detector checkpoint (perf pipeline)")
     pf.set_defaults(func=_cmd_perf)
     return p
 
