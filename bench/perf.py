@@ -11,12 +11,12 @@
     RBNN against scikit-learn's ``DBSCAN(eps=r, min_samples=1)`` on the same frames, interleaved
     frame by frame, one thread each, partitions checked identical: ``paper`` frames and full
     HDL-64E frames with ground (at 5 Hz, 0.0864° steps: > 100 k points).
+``classify``
+    Voxel descriptors + VoxNet inference in clusters per second, batched and one cluster at a time.
 ``pipeline``
-    Voxel descriptors + VoxNet inference in clusters per second, batched and one cluster at a time;
-    with ``--dataset`` and ``--detector`` also frames per second end to end (segment, describe,
-    classify, track) of each tracking pipeline, p50 / p95 per frame and per stage, and the
-    real-time factor against the sensor's 10 Hz; the detection-only ``rbnn-voxnet`` runs
-    interleaved with them, frame by frame, as the reference.
+    Frames per second end to end (segment, describe, classify, track) of each tracking pipeline,
+    p50 / p95 per frame and per stage, and the real-time factor against the sensor's 10 Hz; the
+    detection-only ``rbnn-voxnet`` runs interleaved with them, frame by frame, as the reference.
 """
 
 from __future__ import annotations
@@ -393,16 +393,15 @@ def run_perf(args: argparse.Namespace) -> int:
     elif args.what == "segment":
         res = perf_segment(scans=args.scans or 20, repeat=args.repeat)
         _print("perf segment (one thread each, interleaved; ratio = DBSCAN time / RBNN time, target >= 20)", res)
-    elif args.what == "pipeline":
+    elif args.what == "classify":
         res = perf_pipeline(scans=args.scans or 50, repeat=args.repeat)
-        _print("perf pipeline (voxel descriptors + VoxNet inference on CPU)", res)
-        if args.dataset is not None and args.detector is not None:
-            res = {"classify": res, "tracking": perf_tracking(args.dataset, args.detector,
-                                                              frames=args.scans, repeat=args.repeat)}
-            _print_tracking(res["tracking"])
-        else:
-            print("(end-to-end tracking pipelines: add --dataset DIR, e.g. a canopy-pass dataset, and "
-                  "--detector CHECKPOINT, from skyscan track --train)")
+        _print("perf classify (voxel descriptors + VoxNet inference on CPU)", res)
+    elif args.what == "pipeline":
+        if args.dataset is None or args.detector is None:
+            raise NotAvailableError("perf pipeline needs --dataset DIR (e.g. a canopy-pass dataset) and "
+                                    "--detector CHECKPOINT (from skyscan track --train)")
+        res = perf_tracking(args.dataset, args.detector, frames=args.scans, repeat=args.repeat)
+        _print_tracking(res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet")
     if args.json:
