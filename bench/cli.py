@@ -164,6 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--repeats", type=int, default=3, help="training seeds (held-out)")
     pr.add_argument("--seed", type=int, default=0)
     pr.add_argument("--bootstrap", type=int, default=500, help="bootstrap resamples per split")
+    pr.add_argument("--radii", default=None, help="comma-separated RBNN radii, m (segmentation)")
+    pr.add_argument("--min-sizes", default=None, help="comma-separated minimum sizes (segmentation)")
     pr.set_defaults(func=_cmd_protocol)
 
     pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")

@@ -9,7 +9,8 @@
     Train on the dataset's train split, test on its test split, whose scenes use trees and
     airframes never seen in training; ``repeats`` training seeds.
 ``ablation``
-    The ``paper`` protocol for rbnn-voxnet with range-dependent σ off, and with the unit cube.
+    The ``paper`` protocol for rbnn-voxnet with range-dependent σ off, and with the unit cube; the
+    same draws and seeds as ``paper``'s first ``shuffles``, so compare with those.
 ``segmentation``
     RBNN radius and minimum size against the segmentation metrics (and ground removal's precision
     and recall on frames with ground).
@@ -140,8 +141,9 @@ def run(protocol: str, dataset: Path, out: Path, method_names: list[str], params
     t_start = time.perf_counter()
     ds = Dataset(dataset)
     if protocol == "ablation":
-        variants = {"rbnn-voxnet": {}, "sigma-off": {"sigma0_m": 0.0, "sigma_per_m": 0.0},
-                    "unit-cube": {"scaling": "unit"}}
+        # the unchanged rbnn-voxnet is the paper protocol's run: same draws, same seeds (the first
+        # `shuffles` of them), so it is not trained again here
+        variants = {"sigma-off": {"sigma0_m": 0.0, "sigma_per_m": 0.0}, "unit-cube": {"scaling": "unit"}}
         runs = [(name, "rbnn-voxnet", {**params.get("rbnn-voxnet", {}), **v}) for name, v in variants.items()]
     else:
         runs = [(name, name, params.get(name, {})) for name in method_names]
@@ -192,11 +194,21 @@ def run(protocol: str, dataset: Path, out: Path, method_names: list[str], params
             raise ProtocolError(f"unknown protocol {protocol!r}; known: paper, held-out, ablation")
         entry["summary"] = detection.aggregate(entry["splits"], np.array(boots))
         results["methods"][label] = entry
+        _write(out, results, complete=False)  # what is done so far, marked incomplete
         s = entry["summary"]["roc_auc"]
         log(f"{label}: ROC-AUC {s['mean']:.4f} ± {s['std'] or 0:.4f} (bootstrap 95 % "
             f"{s.get('bootstrap_95')})")
     results["meta"]["load_average_end"] = list(os.getloadavg())
     results["meta"]["wall_s"] = time.perf_counter() - t_start
-    Path(out).parent.mkdir(parents=True, exist_ok=True)
-    Path(out).write_text(json.dumps(results, indent=2))
+    _write(out, results, complete=True)
     return results
+
+
+def _write(out: Path, results: dict, complete: bool) -> None:
+    """Write the results JSON atomically; ``complete`` is false until every method has run."""
+    results["complete"] = complete
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(results, indent=2))
+    tmp.replace(out)

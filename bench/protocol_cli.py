@@ -30,7 +30,12 @@ def run_protocol_cli(args: argparse.Namespace) -> int:
     log = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
     names = [m for m in args.methods.split(",") if m]
     if args.which == "segmentation":
-        run_sweep(args.dataset, args.out, log=log)
+        kw = {}
+        if args.radii:
+            kw["radii"] = tuple(float(v) for v in args.radii.split(","))
+        if args.min_sizes:
+            kw["min_sizes"] = tuple(int(v) for v in args.min_sizes.split(","))
+        run_sweep(args.dataset, args.out, log=log, **kw)
     else:
         if args.which == "ablation":
             names = ["rbnn-voxnet"]
