@@ -187,7 +187,7 @@ def perf_segment(scans: int = 20, repeat: int = 3, radius: float | None = None, 
     r = DEFAULT_RADIUS_M if radius is None else radius
     k = DEFAULT_MIN_SIZE if min_size is None else min_size
     out: dict = {"radius_m": r, "min_size": k, "repeat": repeat}
-    for name, ground, n in (("paper", False, scans), ("hdl64e_ground_5hz", True, max(2, scans // 4))):
+    for name, ground, n in (("paper", False, scans), ("hdl64e_ground_5hz", True, max(2, scans // 10))):
         frames = _segment_frames(preset, ground, n, seed=2024)
         t_ours, t_ref, identical = [], [], True
         with threadpool_limits(1):
