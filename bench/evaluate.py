@@ -37,7 +37,7 @@ METRICS_SCHEMA = "skyscan.metrics/1"
 #: Protocol defaults (a suite overrides them through ``run.yaml``'s protocol block).
 DEFAULT_PROTOCOL = {"match_threshold_m": 1.0, "min_points": 5, "sensor_rate_hz": 10.0,
                     "range_bins_m": [0.0, 10.0, 20.0, 30.0, 50.0, 120.0],
-                    "track_statuses": ["confirmed", "coasting"]}
+                    "track_statuses": ["confirmed", "coasting"], "per_range": False}
 
 
 class EvaluationError(SkyscanError):
@@ -54,7 +54,8 @@ class SequenceTruth:
     timestamps_ns : int64 (F,)
     gt : list of F dicts
         ``track_id`` int (K,), ``class_id`` int (K,), ``center_world`` float (K, 3) m,
-        ``num_points`` int (K,) per frame (every labelled object, seen or not).
+        ``num_points`` int (K,), ``range_m`` float (K,) m from the sensor, per frame (every labelled
+        object, seen or not).
     tracks : list of F dicts
         ``track_id`` int (T,), ``position`` float (T, 3) m world, ``status`` str (T,).
     xyz : list of F float32 arrays (N_f, 3), m, sensor frame
@@ -141,7 +142,8 @@ def gather(run: dict, dataset: Dataset, run_dir: Path) -> tuple[pd.DataFrame, li
                 "track_id": np.array([o.track_id for o in frame.objects], np.int64),
                 "class_id": np.array([o.class_id for o in frame.objects], np.int64),
                 "center_world": centers @ pose[:3, :3].T + pose[:3, 3],
-                "num_points": np.array([o.num_points for o in frame.objects], np.int64)})
+                "num_points": np.array([o.num_points for o in frame.objects], np.int64),
+                "range_m": np.linalg.norm(centers, axis=1)})
             truth.tracks.append({
                 "track_id": np.array([t.track_id for t in result.tracks], np.int64),
                 "position": np.array([t.position for t in result.tracks], np.float64).reshape(-1, 3),
@@ -175,13 +177,17 @@ def timing_section(inputs: EvalInputs) -> SectionResult | None:
     return SectionResult(metrics, {"timing_per_sequence": per_seq}, {"stage_p50_ms": stage_p50})
 
 
-def _tracking_frames(seq: SequenceTruth, protocol: dict) -> list:
+def _tracking_frames(seq: SequenceTruth, protocol: dict, range_bin: tuple[float, float] | None = None) -> list:
+    """The sequence as TrackingFrames: drones as truth (only those within ``range_bin`` m, if given),
+    the tracks of the protocol's statuses as predictions."""
     from ..metrics.tracking import TrackingFrame
 
     statuses = set(protocol["track_statuses"])
     frames = []
     for t, gt, tr in zip(seq.timestamps_ns, seq.gt, seq.tracks):
         drone = gt["class_id"] == DRONE_ID
+        if range_bin is not None:
+            drone &= (gt["range_m"] >= range_bin[0]) & (gt["range_m"] < range_bin[1])
         keep = np.array([s in statuses for s in tr["status"]], dtype=bool)
         frames.append(TrackingFrame(
             timestamp_ns=int(t), gt_ids=gt["track_id"][drone], gt_positions=gt["center_world"][drone],
@@ -226,6 +232,13 @@ def tracking_section(inputs: EvalInputs) -> SectionResult | None:
         metrics[name] = metric(total[name], direction if direction in ("higher", "lower") else "none",
                                unit, aggregation=aggregation)
     metrics["sequences"] = metric(len(seqs), "none", "-")
+    if inputs.protocol["per_range"]:  # coverage of the drone time spent within each range bin
+        edges = inputs.protocol["range_bins_m"]
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            part = [tracking.evaluate_sequence(_tracking_frames(s, inputs.protocol, (lo, hi)),
+                                               threshold_m=inputs.protocol["match_threshold_m"])
+                    for s in seqs]
+            metrics[f"coverage_{lo:g}-{hi:g}m"] = metric(tracking.summarize(part)["coverage"], "higher", "1")
     return SectionResult(metrics, {"tracking_per_sequence": pd.DataFrame(rows)},
                          {"trajectory": _trajectory(seqs[0])})
 

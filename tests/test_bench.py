@@ -1,0 +1,183 @@
+"""skyscan bench and skyscan leaderboard: frozen suites, failures recorded, kill and resume."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from skyscan.bench.cli import main
+from skyscan.bench.jobs import run_suite, shuffle_split
+from skyscan.bench.leaderboard import write_leaderboard
+from skyscan.bench.suites import FROZEN, SuiteError, load_suite, suite_names
+
+TINY_SUITE = """\
+suite: tinytest
+version: 1
+frozen: "2026-12-13"
+description: A suite on the tiny preset, for tests.
+datasets:
+  tiny: {preset: tiny, dataset_version: "1", seeds: [0]}
+methods: ["*"]
+tasks:
+  - name: main
+    title: Tiny, held out
+    train: {dataset: tiny, split: train}
+    test: {dataset: tiny, split: test}
+    columns: [tracking.coverage, tracking.mota, timing.frame_p50_ms]
+    rank_by: tracking.coverage
+  - name: shuf
+    title: Tiny, shuffled
+    train: {dataset: tiny, split: train}
+    test: {dataset: tiny, split: test}
+    shuffles: {count: SHUFFLES, test_fraction: 0.4, seed: 5}
+    columns: [timing.fps]
+    rank_by: timing.fps
+"""
+
+
+def write_suite(root: Path, shuffles: int = 2) -> Path:
+    root.mkdir(parents=True, exist_ok=True)
+    path = root / "suite.yaml"
+    path.write_text(TINY_SUITE.replace("SHUFFLES", str(shuffles)))
+    return path
+
+
+@pytest.fixture(scope="module")
+def data_dir(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("bench-data")
+
+
+def test_published_suites_are_frozen():
+    assert {"quick", "paper", "tracking", "range"} <= set(suite_names())
+    for name in suite_names():
+        loaded = load_suite(name)
+        assert loaded.frozen and FROZEN[(loaded.suite.suite, loaded.suite.version)] == loaded.sha256
+
+
+def test_an_edited_suite_is_refused(tmp_path: Path, monkeypatch):
+    path = write_suite(tmp_path)
+    with pytest.raises(SuiteError, match="not a frozen suite; pass --unfrozen"):
+        load_suite(path)
+    monkeypatch.setitem(FROZEN, ("tinytest", 1), load_suite(path, allow_unfrozen=True).sha256)
+    assert load_suite(path).frozen
+    path.write_text(path.read_text().replace("seed: 5", "seed: 6"))
+    with pytest.raises(SuiteError, match="edited after it was frozen"):
+        load_suite(path)
+
+
+@pytest.mark.parametrize("change, message", [
+    (("rank_by: timing.fps", "rank_by: timing.p50"), "rank_by 'timing.p50' is not one of its columns"),
+    (("title: Tiny, shuffled", "titel: x"), "unknown key 'tasks\\[1\\].titel'"),
+    (("test: {dataset: tiny, split: test}\n    shuffles", "test: {dataset: other}\n    shuffles"),
+     "names dataset 'other'"),
+    (("test_fraction: 0.4", "test_fraction: 1.5"), "test_fraction must be in"),
+])
+def test_suite_mistakes_are_one_clear_error(tmp_path: Path, change, message):
+    path = write_suite(tmp_path)
+    path.write_text(path.read_text().replace(*change))
+    with pytest.raises(SuiteError, match=message):
+        load_suite(path, allow_unfrozen=True)
+
+
+def test_shuffles_partition_the_pool():
+    pool = [f"s{i}" for i in range(10)]
+    splits = [shuffle_split(pool, 0.3, 7, k) for k in range(3)]
+    for train, test in splits:
+        assert len(test) == 3 and sorted(train + test) == sorted(pool) and not set(train) & set(test)
+    assert splits[0] != splits[1]
+    assert shuffle_split(pool, 0.3, 7, 1) == splits[1]
+
+
+def test_failures_are_recorded_and_the_rest_go_on(tmp_path: Path, data_dir: Path, test_methods, capsys):
+    loaded = load_suite(write_suite(tmp_path / "suite"), allow_unfrozen=True)
+    out = tmp_path / "results"
+    statuses = run_suite(loaded, out, only=["test-oracle", "test-crashes", "grid-gauss"], workers=1,
+                         data_dir=data_dir, log=lambda s: None)
+    by = {(s["task"], s["method"], s["run"]): s for s in statuses}
+    assert len(statuses) == 3 * 3  # 3 methods x (1 held-out run + 2 shuffles)
+    crash = by[("main", "test-crashes", "s0")]
+    assert crash["status"] == "failed" and "RuntimeError: boom" in crash["error"]
+    assert by[("main", "test-oracle", "s0")]["status"] == "done"
+    assert json.loads((out / "runs/main/test-crashes/s0/job.json").read_text())["status"] == "failed"
+
+    lb = tmp_path / "lb"
+    assert main(["leaderboard", str(out), "--out", str(lb)]) == 0
+    printed = capsys.readouterr().out
+    assert "| 1 | test-oracle | 1/1 | 1.000 |" in printed and str((lb / "index.html").resolve()) in printed
+    readme = (lb / "README.md").read_text()
+    assert "coverage ↑" in readme and "frame_p50_ms [ms] ↓" in readme
+    assert "**test-crashes failed**: `RunError: test-crashes on" in readme
+    res = json.loads((lb / "results.json").read_text())
+    main_task = res["tasks"][0]
+    assert main_task["columns"] == ["rank", "method", "tracking.coverage", "tracking.mota", "timing.frame_p50_ms"]
+    ranked = [(r["rank"], r["method"]) for r in main_task["rows"]]
+    assert ranked[0] == (1, "test-oracle")  # coverage 1.0; the others have no tracks (or failed)
+    assert {m for _, m in ranked[1:]} == {"grid-gauss", "test-crashes"} and ranked[1][0] is None
+    oracle_fps = res["tasks"][1]["rows"]
+    assert all(list(r["values"]) == ["timing.fps"] for r in oracle_fps)
+    two = next(r for r in oracle_fps if r["method"] == "test-oracle")["values"]["timing.fps"]
+    assert two["n"] == 2 and two["interval_95"] is not None and two["direction"] == "higher"
+    meta = json.loads((lb / "meta.json").read_text())
+    assert meta["datasets"][0]["name"] == "tiny" and len(meta["datasets"][0]["sha256"]) == 64
+    assert meta["hardware"][0]["cpu_count"] >= 1
+
+
+def _comparable(run_dir: Path) -> dict:
+    """What must not change between two runs of the same job: predictions bytes and non-timing metrics."""
+    m = json.loads((run_dir / "metrics.json").read_text())
+    preds = {p.name: p.read_bytes() for p in sorted((run_dir / "predictions").iterdir())}
+    return {"predictions": preds,
+            "metrics": {k: v for k, v in m.items() if k not in ("meta", "timing", "curves")},
+            "curves": {k: v for k, v in m["curves"].items() if k != "timing"}}
+
+
+def _all_runs(out: Path) -> dict:
+    return {str(p.parent.relative_to(out)): _comparable(p.parent) for p in sorted(out.glob("runs/*/*/*/job.json"))}
+
+
+def test_killed_bench_resumes_to_the_same_results(tmp_path: Path, data_dir: Path):
+    suite = write_suite(tmp_path / "suite", shuffles=3)
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "skyscan.bench.cli", "bench", str(suite), "--out", str(out), "--unfrozen",
+           "--methods", "grid-gauss", "--workers", "1", "--data-dir", str(data_dir)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not list(out.glob("runs/*/*/*/job.json")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = len(list(out.glob("runs/*/*/*/job.json")))
+    assert 1 <= finished < 4, "the kill should land mid-suite"
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"{finished} already finished" in done.stderr
+    fresh = tmp_path / "fresh"
+    run_suite(load_suite(suite, allow_unfrozen=True), fresh, only=["grid-gauss"], workers=1,
+              data_dir=data_dir, log=lambda s: None)
+    a, b = _all_runs(out), _all_runs(fresh)
+    assert len(a) == 4 and a.keys() == b.keys()
+    for key in a:
+        assert a[key] == b[key], key
+    # a rerun of a complete suite does nothing
+    lines = []
+    run_suite(load_suite(suite, allow_unfrozen=True), out, only=["grid-gauss"], workers=1,
+              data_dir=data_dir, log=lines.append)
+    assert any("4 already finished" in line for line in lines)
+
+
+def test_results_folder_of_another_suite_is_refused(tmp_path: Path, data_dir: Path):
+    suite = write_suite(tmp_path / "suite")
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / "suite.json").write_text(json.dumps({"suite": "other", "version": 1, "sha256": "x", "frozen": True}))
+    with pytest.raises(SuiteError, match="holds results of another suite"):
+        run_suite(load_suite(suite, allow_unfrozen=True), out, workers=1, data_dir=data_dir)
+    shutil.rmtree(out)
