@@ -45,8 +45,7 @@ def test_error_is_one_line_and_verbose_adds_traceback(tmp_path: Path):
     assert out.returncode == 1 and "Traceback" in out.stderr
 
 
-@pytest.mark.parametrize("argv", [["run", "m", "--dataset", "d", "--out", "o"], ["evaluate", "r"],
-                                  ["bench", "quick", "--out", "o"], ["view", "p"]])
+@pytest.mark.parametrize("argv", [["view", "p"]])
 def test_pending_subcommands_say_so(argv, capsys):
     assert main(argv) == 1
     assert "is not available yet" in capsys.readouterr().err
