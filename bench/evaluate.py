@@ -37,7 +37,8 @@ METRICS_SCHEMA = "skyscan.metrics/1"
 #: Protocol defaults (a suite overrides them through ``run.yaml``'s protocol block).
 DEFAULT_PROTOCOL = {"match_threshold_m": 1.0, "min_points": 5, "sensor_rate_hz": 10.0,
                     "range_bins_m": [0.0, 10.0, 20.0, 30.0, 50.0, 120.0],
-                    "track_statuses": ["confirmed", "coasting"], "per_range": False}
+                    "track_statuses": ["confirmed", "coasting"], "per_range": False,
+                    "bootstrap": 200}
 
 
 class EvaluationError(SkyscanError):
@@ -243,6 +244,48 @@ def tracking_section(inputs: EvalInputs) -> SectionResult | None:
                          {"trajectory": _trajectory(seqs[0])})
 
 
+def _roc_points(y: np.ndarray, s: np.ndarray, max_points: int = 200) -> dict:
+    """The ROC curve (scikit-learn's, thinned to at most ``max_points`` vertices) for plots."""
+    from sklearn.metrics import roc_curve
+
+    fpr, tpr, _ = roc_curve(y, s)
+    if len(fpr) > max_points:
+        keep = np.unique(np.r_[np.linspace(0, len(fpr) - 1, max_points).round().astype(int)])
+        fpr, tpr = fpr[keep], tpr[keep]
+    return {"fpr": fpr.round(5).tolist(), "tpr": tpr.round(5).tolist()}
+
+
+def detection_section(inputs: EvalInputs) -> SectionResult | None:
+    """ROC-AUC (with a stratified bootstrap interval), PR-AUC, TPR at 1 % FPR, ROC-AUC per range bin,
+    over every predicted cluster of the run (skyscan.metrics.detection). Not applicable without
+    both drone and non-drone clusters."""
+    from ..metrics import detection
+
+    samples = inputs.samples
+    y = samples["is_drone"].to_numpy(bool)
+    s = samples["score"].to_numpy(np.float64)
+    if not detection.both_classes(y):
+        return None
+    bins = tuple(inputs.protocol["range_bins_m"])
+    res = detection.scores(y, s, samples["range_m"].to_numpy(np.float64), bins)
+    boot = detection.bootstrap_aucs(y, s, n=inputs.protocol["bootstrap"], seed=0)
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    metrics = {"roc_auc": metric(res["roc_auc"], "higher", "1", interval=[lo, hi],
+                                 interval_kind="stratified bootstrap 95 %"),
+               "pr_auc": metric(res["pr_auc"], "higher", "1"),
+               "tpr_at_1pct_fpr": metric(res["tpr_at_1pct_fpr"], "higher", "1"),
+               "samples": metric(res["n"], "none", "-"), "drone_samples": metric(res["positives"], "none", "-")}
+    for b, r in res["roc_auc_per_range"].items():
+        metrics[f"roc_auc_{b}m"] = metric(r["roc_auc"] if r["roc_auc"] is not None else np.nan,
+                                          "higher", "1", samples=r["n"], drone_samples=r["positives"])
+    rows = []
+    for sid, part in samples.groupby("sequence", sort=False):
+        r = detection.scores(part["is_drone"].to_numpy(bool), part["score"].to_numpy(np.float64))
+        rows.append({"sequence": sid, "samples": r["n"], "drone_samples": r["positives"],
+                     "roc_auc": r["roc_auc"], "pr_auc": r["pr_auc"]})
+    return SectionResult(metrics, {"detection_per_sequence": pd.DataFrame(rows)}, {"roc": _roc_points(y, s)})
+
+
 def segmentation_section(inputs: EvalInputs) -> SectionResult | None:
     """Under/over-segmentation and panoptic quality of the clusters (skyscan.metrics.segmentation)."""
     from ..metrics import segmentation
@@ -278,6 +321,7 @@ def segmentation_section(inputs: EvalInputs) -> SectionResult | None:
 
 #: (section name, metrics module it needs, function). Sections run in this order.
 SECTIONS: list[tuple[str, str, Callable[[EvalInputs], SectionResult | None]]] = [
+    ("detection", "skyscan.metrics.detection", detection_section),
     ("segmentation", "skyscan.metrics.segmentation", segmentation_section),
     ("tracking", "skyscan.metrics.tracking", tracking_section),
     ("timing", "skyscan.metrics.timing", timing_section),

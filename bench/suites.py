@@ -105,6 +105,7 @@ class ProtocolSpec:
     range_bins_m: tuple[float, ...] = (0.0, 10.0, 20.0, 30.0, 50.0, 120.0)
     track_statuses: tuple[str, ...] = ("confirmed", "coasting")
     per_range: bool = False
+    bootstrap: int = 200
 
     def __post_init__(self) -> None:
         if self.match_threshold_m <= 0 or self.sensor_rate_hz <= 0:

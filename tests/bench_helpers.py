@@ -18,8 +18,9 @@ from skyscan.taxonomy import DRONE_ID
 
 
 class GroundTruthOracle(MethodBase):
-    def __init__(self, offset_m: float = 0.0, seed: int = 0):
+    def __init__(self, offset_m: float = 0.0, invert: bool = False, seed: int = 0):
         self.offset_m = offset_m
+        self.invert = invert
         self.seed = seed
 
     def fit(self, frames):
@@ -47,7 +48,7 @@ class GroundTruthOracle(MethodBase):
             for o in frame.objects if o.class_id == DRONE_ID)
         det = Detections(center=center, extent=extent,
                          num_points=np.bincount(clusters[clusters >= 0], minlength=m).astype(np.int32),
-                         score=drone.astype(np.float32))
+                         score=(drone != self.invert).astype(np.float32))
         return FrameResult(frame.timestamp_ns, clusters, det, tracks, {"segment": 0.001, "track": 0.002})
 
 

@@ -16,7 +16,10 @@ from bench_helpers import GroundTruthOracle
 def small(name: str) -> dict:
     """Few training epochs and one thread, so the check stays fast (it tests the contract, not skill)."""
     defaults = methods.create(name).get_params()
-    return {k: v for k, v in {"epochs": 1, "threads": 1}.items() if k in defaults}
+    fast = {k: v for k, v in {"epochs": 1, "threads": 1}.items() if k in defaults}
+    if "detector" in defaults:  # a tracker that trains its own detector
+        fast["detector"] = {"epochs": 1, "threads": 1}
+    return fast
 
 
 @pytest.mark.parametrize("name", methods.names())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
 
@@ -25,7 +26,8 @@ def test_run_folder(tiny_dataset: Path, tmp_path: Path, test_methods):
     test_ids = ds.split("test")
     assert rec["dataset"]["sequences"] == test_ids and rec["train"]["sequences"] == ds.split("train")
     doc = yaml.safe_load((out / "run.yaml").read_text())
-    assert doc["method"]["name"] == "test-oracle" and doc["method"]["params"] == {"offset_m": 0.0, "seed": 3}
+    assert doc["method"]["name"] == "test-oracle" and doc["method"]["params"] == {"offset_m": 0.0, "invert": False,
+                                                                                   "seed": 3}
     assert doc["seeds"]["method"] == 3 and doc["dataset"]["seed"] == 0
     assert len(doc["dataset"]["sha256"]) == 64 and doc["host"]["cpu_count"] >= 1
     frames = {s.id: s.frames for s in ds.manifest.sequences}
@@ -42,7 +44,7 @@ def test_evaluate_oracle_scores_known_by_hand(tiny_dataset: Path, tmp_path: Path
     ds = Dataset(tiny_dataset)
     perfect, off = tmp_path / "perfect", tmp_path / "off"
     run_method(RunSpec("test-oracle", tiny_dataset, perfect))
-    run_method(RunSpec("test-oracle", tiny_dataset, off, params={"offset_m": 2.0}))
+    run_method(RunSpec("test-oracle", tiny_dataset, off, params={"offset_m": 2.0, "invert": True}))
     good = evaluate_run(perfect)
     # one sample per labelled object with points in each test frame; drones are those of class drone
     n_samples = n_drones = 0
@@ -63,8 +65,21 @@ def test_evaluate_oracle_scores_known_by_hand(tiny_dataset: Path, tmp_path: Path
     assert tr["id_switches"]["value"] == 0 and tr["mota"]["value"] == 1.0
     assert tr["rmse_m"]["value"] == pytest.approx(0.0, abs=1e-6)
     # 2 m off with a 1 m threshold: nothing matches, every track is a false positive
-    bad = evaluate_run(off)["tracking"]
+    bad_doc = evaluate_run(off)
+    bad = bad_doc["tracking"]
     assert bad["coverage"]["value"] == 0.0 and bad["mota"]["value"] == -1.0
+    if importlib.util.find_spec("skyscan.metrics.detection") is not None:
+        # detection: scores 1 on drones give a perfect ROC; the inverted oracle the worst
+        det, worst = good["detection"], bad_doc["detection"]
+        assert det["roc_auc"]["value"] == 1.0 and det["pr_auc"]["value"] == 1.0
+        assert worst["roc_auc"]["value"] == 0.0
+        assert det["drone_samples"]["value"] == n_drones and det["roc_auc"]["direction"] == "higher"
+        assert good["curves"]["detection"]["roc"]["tpr"][-1] == 1.0
+    else:
+        assert good["detection"]["available"] is False
+    # segmentation: clusters are the instances, so every instance with enough points matches
+    seg = good["segmentation"]
+    assert seg["pq"]["value"] == 1.0 and seg["under_rate"]["value"] == 0.0 and seg["over_rate"]["value"] == 0.0
     assert good["timing"]["frames"]["value"] == n_frames(ds) and good["timing"]["fps"]["direction"] == "higher"
     per_seq = pd.read_csv(perfect / "tables" / "tracking_per_sequence.csv")
     assert list(per_seq["sequence"]) == ["linear-00000"]
