@@ -16,12 +16,14 @@ and the other jobs go on.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import shutil
 import sys
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -68,6 +70,7 @@ def prepare_dataset(data_dir: Path, preset: str, version: str, seed: int, execut
         m = load_manifest(out)
         if m.config != to_dict(cfg) or m.seed != seed:
             raise SuiteError(f"{out}: holds another config of {preset} (seed {m.seed}); move it away")
+        Dataset(out).verify_checksums()  # never reuse damaged data
         log(f"reuse   {out}")
         return out
     mode = "resume" if out.exists() and any(out.iterdir()) else "new"
@@ -164,6 +167,27 @@ def run_suite(loaded: LoadedSuite, out: Path, *, only: list[str] | None = None,
     suite = loaded.suite
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    with _exclusive(out):
+        return _run_suite(loaded, suite, out, only, executor, workers, data_dir, log)
+
+
+@contextmanager
+def _exclusive(out: Path) -> Iterator[None]:
+    """Hold ``out/.lock`` for the whole run: two benches must never share a results folder."""
+    with open(out / ".lock", "w") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SuiteError(f"{out}: another 'skyscan bench' is running on this folder") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | None,
+               executor: Executor | None, workers: int | None, data_dir: Path | None,
+               log: Callable[[str], None]) -> list[dict]:
     previous = out / "suite.json"
     record = {"suite": suite.suite, "version": suite.version, "sha256": loaded.sha256,
               "frozen": loaded.frozen}

@@ -181,3 +181,15 @@ def test_results_folder_of_another_suite_is_refused(tmp_path: Path, data_dir: Pa
     with pytest.raises(SuiteError, match="holds results of another suite"):
         run_suite(load_suite(suite, allow_unfrozen=True), out, workers=1, data_dir=data_dir)
     shutil.rmtree(out)
+
+
+def test_two_benches_never_share_a_folder(tmp_path: Path, data_dir: Path):
+    import fcntl
+
+    suite = write_suite(tmp_path / "suite")
+    out = tmp_path / "results"
+    out.mkdir()
+    with open(out / ".lock", "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(SuiteError, match="another 'skyscan bench' is running"):
+            run_suite(load_suite(suite, allow_unfrozen=True), out, workers=1, data_dir=data_dir)
