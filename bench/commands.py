@@ -66,7 +66,7 @@ def bench_cmd(args: argparse.Namespace) -> int:
     loaded = load_suite(args.suite, allow_unfrozen=args.unfrozen)
     executor = make_executor(args.executor, args.address, start_method="spawn")
     statuses = run_suite(loaded, args.out, only=args.methods, executor=executor, workers=args.workers,
-                         data_dir=args.data_dir)
+                         data_dir=args.data_dir, tasks=args.tasks)
     failed = [s for s in statuses if s["status"] != "done"]
     print(f"{len(statuses) - len(failed)} of {len(statuses)} jobs done, {len(failed)} failed; results in "
           f"{args.out} (next: skyscan leaderboard {args.out} --out leaderboards/{loaded.suite.suite})")
@@ -108,6 +108,7 @@ def add_bench_commands(sub: argparse._SubParsersAction, common: argparse.Argumen
     b.add_argument("suite", help="a suite name (leaderboards/<suite>/suite.yaml) or a suite.yaml path")
     b.add_argument("--out", required=True, type=Path)
     b.add_argument("--methods", nargs="*", help="only these methods")
+    b.add_argument("--tasks", nargs="*", help="only these tasks of the suite")
     b.add_argument("--executor", choices=["local", "ray"], default="local")
     b.add_argument("--address", default=None, help="Ray cluster address HOST:PORT (with --executor ray)")
     b.add_argument("--workers", type=int, default=None, help="parallel jobs (default: cores)")

@@ -97,11 +97,14 @@ def shuffle_split(pool: list[str], test_fraction: float, seed: int, k: int) -> t
 
 
 def plan_jobs(suite: Suite, method_names: list[str], datasets: dict[tuple[str, int], Path],
-              out: Path) -> list[Job]:
-    """Every job of the suite, task by task (so later tasks find fits of earlier ones cached)."""
+              out: Path, tasks: list[str] | None = None) -> list[Job]:
+    """Every job of the suite (of ``tasks`` only, if given), task by task, so that later tasks find
+    the fits of earlier ones cached."""
     protocol = to_dict(suite.protocol)
     jobs = []
     for task in suite.tasks:
+        if tasks and task.name not in tasks:
+            continue
         for name in method_names:
             for run_name, spec_kw in _task_runs(suite, task, datasets):
                 run_dir = out / "runs" / task.name / name / run_name
@@ -161,14 +164,15 @@ def execute_job(job: Job) -> dict:
 
 def run_suite(loaded: LoadedSuite, out: Path, *, only: list[str] | None = None,
               executor: Executor | None = None, workers: int | None = None,
-              data_dir: Path | None = None, log: Callable[[str], None] | None = None) -> list[dict]:
-    """Run (or resume) every job of a suite into ``out``; return every job's status."""
+              data_dir: Path | None = None, log: Callable[[str], None] | None = None,
+              tasks: list[str] | None = None) -> list[dict]:
+    """Run (or resume) every job of a suite (of ``tasks`` only) into ``out``; return the statuses."""
     log = log or (lambda s: print(s, file=sys.stderr))
     suite = loaded.suite
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with _exclusive(out):
-        return _run_suite(loaded, suite, out, only, executor, workers, data_dir, log)
+        return _run_suite(loaded, suite, out, only, executor, workers, data_dir, log, tasks)
 
 
 @contextmanager
@@ -187,7 +191,11 @@ def _exclusive(out: Path) -> Iterator[None]:
 
 def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | None,
                executor: Executor | None, workers: int | None, data_dir: Path | None,
-               log: Callable[[str], None]) -> list[dict]:
+               log: Callable[[str], None], tasks: list[str] | None) -> list[dict]:
+    unknown = sorted(set(tasks or []) - {t.name for t in suite.tasks})
+    if unknown:
+        raise SuiteError(f"suite {suite.suite} has no task {', '.join(unknown)}; tasks: "
+                         f"{', '.join(t.name for t in suite.tasks)}")
     previous = out / "suite.json"
     record = {"suite": suite.suite, "version": suite.version, "sha256": loaded.sha256,
               "frozen": loaded.frozen}
@@ -199,8 +207,11 @@ def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | N
 
     # 1. datasets
     data_dir = Path(data_dir) if data_dir else out / "datasets"
+    needed = {p.dataset for t in suite.tasks if not tasks or t.name in tasks for p in (t.train, t.test)}
     datasets = {}
     for name, d in suite.datasets.items():
+        if name not in needed:
+            continue
         for seed in d.seeds:
             datasets[(name, seed)] = prepare_dataset(data_dir, d.preset, d.dataset_version, seed,
                                                      executor, workers, log)
@@ -209,7 +220,7 @@ def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | N
     if not names:
         raise SuiteError(f"suite {suite.suite} matches no registered method (patterns "
                          f"{', '.join(suite.methods)}); see 'skyscan methods'")
-    jobs = plan_jobs(suite, names, datasets, out)
+    jobs = plan_jobs(suite, names, datasets, out, tasks)
     statuses: dict[Path, dict] = {}
     todo = []
     for job in jobs:

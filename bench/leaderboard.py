@@ -194,6 +194,9 @@ def markdown(data: dict) -> str:
            "metric's own interval where it has one). Timings are wall times on the machine below.", ""]
     for t in data["tasks"]:
         rank = t["rank_by"]
+        if not t["rows"]:
+            out += [f"## {t['title']}", "", "Not run in these results.", ""]
+            continue
         out += [f"## {t['title']}", "", f"Ranked by **{rank}**.", "", markdown_table(t), ""]
         for r in t["rows"]:
             for e in r["errors"]:

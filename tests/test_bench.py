@@ -193,3 +193,14 @@ def test_two_benches_never_share_a_folder(tmp_path: Path, data_dir: Path):
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
         with pytest.raises(SuiteError, match="another 'skyscan bench' is running"):
             run_suite(load_suite(suite, allow_unfrozen=True), out, workers=1, data_dir=data_dir)
+
+
+def test_tasks_select_part_of_a_suite(tmp_path: Path, data_dir: Path):
+    loaded = load_suite(write_suite(tmp_path / "suite"), allow_unfrozen=True)
+    with pytest.raises(SuiteError, match="has no task nope; tasks: main, shuf"):
+        run_suite(loaded, tmp_path / "r", tasks=["nope"], workers=1, data_dir=data_dir)
+    statuses = run_suite(loaded, tmp_path / "r", only=["grid-gauss"], tasks=["main"], workers=1,
+                         data_dir=data_dir, log=lambda s: None)
+    assert [(s["task"], s["run"]) for s in statuses] == [("main", "s0")]
+    assert "Not run in these results." in (write_leaderboard(tmp_path / "r", tmp_path / "lb") and
+                                           (tmp_path / "lb" / "README.md").read_text())
