@@ -30,7 +30,7 @@ FROZEN: dict[tuple[str, int], str] = {
     ("quick", 1): "73581711c2e6d139c024b9a75398f681680cd1bfa7b9025318d219064b4d8bc4",
     ("paper", 1): "201fbf8ca3c29a1408a9c460f3537e3ed8f910709218d5b9820de08edf258127",
     ("range", 1): "11e630a9c57b7b1455d74168d23f40d4b5f777a24c75ec7b7f8b586d40e27ff3",
-    ("tracking", 1): "f710630ae662780f8a89608dfa8a1c6eae9c330fb42160200d54b24fd3dfd38a",
+    ("tracking", 1): "02d5bdadef8873b68fd1249407077dc7b5a02e3e91046f0e433a3d7e71ba9e7e",
 }
 
 

@@ -11,8 +11,8 @@ description: >-
 datasets:
   paper: {preset: paper, dataset_version: "1", seeds: [2019]}
   canopy: {preset: canopy-pass, dataset_version: "1", seeds: [51, 61, 71]}
-  maneuver: {preset: maneuver, dataset_version: "1", seeds: [52, 62, 72]}
-  crossing: {preset: crossing, dataset_version: "1", seeds: [53, 63, 73]}
+  maneuver: {preset: maneuver, dataset_version: "2", seeds: [52, 62, 72]}
+  crossing: {preset: crossing, dataset_version: "2", seeds: [53, 63, 73]}
 protocol:
   match_threshold_m: 1.0
   min_points: 5
