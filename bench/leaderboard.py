@@ -126,8 +126,13 @@ def collect(results_dir: Path) -> dict:
                                  sign * (r["cells"][task.rank_by].mean or 0.0), r["method"]))
         for i, r in enumerate(rows):
             r["rank"] = i + 1 if r["cells"][task.rank_by].mean is not None else None
+        info = {}
+        for col in task.columns:
+            cells = [r["cells"][col] for r in rows]
+            info[col] = {"direction": next((c.direction for c in cells if c.direction), None),
+                         "unit": next((c.unit for c in cells if c.unit), None)}
         tasks.append({"name": task.name, "title": task.title, "rank_by": task.rank_by,
-                      "columns": list(task.columns), "rows": rows})
+                      "columns": list(task.columns), "column_info": info, "rows": rows})
     meta = {"suite": suite.suite, "suite_version": suite.version, "suite_sha256": record["sha256"],
             "frozen": record["frozen"], "description": suite.description,
             "skyscan_version": __version__, "datasets": list(datasets.values()),
@@ -149,30 +154,39 @@ def results_json(data: dict) -> dict:
                          "runs": r["runs"], "failed": r["failed"], "errors": r["errors"],
                          "values": values})
         out_tasks.append({"name": t["name"], "title": t["title"], "rank_by": t["rank_by"],
-                          "columns": ["rank", "method", *t["columns"]], "rows": rows})
+                          "columns": ["rank", "method", *t["columns"]], "column_info": t["column_info"],
+                          "rows": rows})
     return plain({"meta": data["meta"], "tasks": out_tasks})
+
+
+def digits_for(value: float, unit: str | None) -> int:
+    """Decimals to show: 4 for ratios in [0, 1] (AUCs near 1 differ in the third), 0 for counts."""
+    if unit == "-" and float(value).is_integer():
+        return 0
+    if unit == "1" and abs(value) <= 1:
+        return 4
+    return 3 if abs(value) < 10 else 1
 
 
 def fmt(cell: Cell) -> str:
     if cell.mean is None:
         return "—"
-    digits = 3 if abs(cell.mean) < 10 else 1
+    digits = digits_for(cell.mean, cell.unit)
     text = f"{cell.mean:.{digits}f}"
     if cell.interval is not None:
         text += f" ± {cell.interval:.{digits}f}"
     return text
 
 
-def header(col: str, cells: list[Cell]) -> str:
-    direction = next((c.direction for c in cells if c.direction), None)
-    unit = next((c.unit for c in cells if c.unit), None)
+def header(col: str, info: dict) -> str:
+    direction, unit = info["direction"], info["unit"]
     unit_txt = f" [{unit}]" if unit and unit not in ("1", "-") else ""
     return f"{col.split('.', 1)[1]}{unit_txt} {ARROW.get(direction, '')}".strip()
 
 
 def markdown_table(task: dict) -> str:
     cols = task["columns"]
-    heads = [header(c, [r["cells"][c] for r in task["rows"]]) for c in cols]
+    heads = [header(c, task["column_info"][c]) for c in cols]
     lines = ["| # | method | runs | " + " | ".join(heads) + " |",
              "|---:|---|---:|" + "---:|" * len(cols)]
     for r in task["rows"]:

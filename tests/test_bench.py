@@ -111,7 +111,7 @@ def test_failures_are_recorded_and_the_rest_go_on(tmp_path: Path, data_dir: Path
     lb = tmp_path / "lb"
     assert main(["leaderboard", str(out), "--out", str(lb)]) == 0
     printed = capsys.readouterr().out
-    assert "| 1 | test-oracle | 1/1 | 1.000 |" in printed and str((lb / "index.html").resolve()) in printed
+    assert "| 1 | test-oracle | 1/1 | 1.0000 |" in printed and str((lb / "index.html").resolve()) in printed
     readme = (lb / "README.md").read_text()
     assert "coverage ↑" in readme and "frame_p50_ms [ms] ↓" in readme
     assert "**test-crashes failed**: `RunError: test-crashes on" in readme
