@@ -317,6 +317,7 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
         "protocol": plain(spec.protocol),
         "skyscan_version": __version__, "format_version": FORMAT_VERSION,
         "host": host_record(),
+        "load_avg_1m": round(os.getloadavg()[0], 2),  # a shared machine's timings need this beside them
         "started": started.isoformat(timespec="seconds"),
         "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "frames": len(rows),
