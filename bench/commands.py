@@ -79,7 +79,7 @@ def leaderboard_cmd(args: argparse.Namespace) -> int:
     data = write_leaderboard(args.results_dir, args.out)
     for task in data["tasks"]:
         print(f"\n{task['title']} (ranked by {task['rank_by']})\n")
-        print(markdown_table(task))
+        print(markdown_table(task) if task["rows"] else "(not run in these results)")
     print(f"\nleaderboard: {args.out / 'README.md'}\npage:        {(args.out / 'index.html').resolve()}")
     return 0
 
