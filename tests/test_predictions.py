@@ -82,6 +82,11 @@ def test_boxes_are_foxglove_scene_updates_in_the_world_frame(tmp_path: Path):
 
 def test_a_failed_write_leaves_no_file(tmp_path: Path):
     path = tmp_path / "seq.mcap"
+    with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
+        w.write(_result(100, 5, 0))
+        assert not path.exists()  # only a hidden temporary name until the file is complete
+    assert path.exists()
+    path.unlink()
     with pytest.raises(ValueError, match="increase"):
         with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
             w.write(_result(200, 5, 0))
