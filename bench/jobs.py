@@ -38,7 +38,8 @@ from ..generators.dataset import generate_dataset
 from ..generators.presets import resolve
 from .evaluate import evaluate_run
 from .executors import Executor, run_jobs
-from .run import RunSpec, clear_run, plain, run_method
+from .plain import plain
+from .run import RunSpec, clear_run, run_method
 from .suites import LoadedSuite, SplitSpec, Suite, SuiteError, TaskSpec
 
 JOB_FILE = "job.json"

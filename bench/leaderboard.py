@@ -33,7 +33,7 @@ from skyscan.format.atomic import write_text
 from skyscan.version import __version__
 
 from .jobs import JOB_FILE
-from .run import plain
+from .plain import plain
 from .suites import Suite
 
 ARROW = {"higher": "↑", "lower": "↓"}

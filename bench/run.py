@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import pickle
 import platform
 import shutil
 import socket
@@ -35,13 +34,15 @@ import yaml
 
 from skyscan.errors import SkyscanError
 from skyscan.format import Dataset
-from skyscan.format.atomic import commit, temp_path, write_text
+from skyscan.format.atomic import write_text
 from skyscan.format.predictions import PREDICTIONS_DIR, PredictionsInfo, PredictionsWriter
 from skyscan.frame import Frame
 from skyscan.registry import methods as registry
 from skyscan.results import FrameResult
 from skyscan.version import FORMAT_VERSION, __version__
 
+from .fit_cache import fit_key, load_fitted, save_fitted
+from .plain import plain
 from .progress import progress
 
 RUN_FILE = "run.yaml"
@@ -155,60 +156,12 @@ def method_version(factory: Any) -> str:
     return "unknown"
 
 
-def plain(value: Any) -> Any:
-    """``value`` as YAML/JSON-safe builtins (numpy scalars and arrays, tuples, paths)."""
-    if isinstance(value, dict):
-        return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return value
-    return repr(value)
-
-
 def build_method(name: str, params: dict, seed: int | None) -> Any:
     """The registered method ``name`` with ``params``, and ``seed`` where it takes one."""
     method = registry.create(name, **params)
     if seed is not None and "seed" in method.get_params() and "seed" not in params:
         method = registry.create(name, **{**params, "seed": seed})
     return method
-
-
-def fit_key(method: str, params: dict, train_sha256: str, train_ids: list[str]) -> str:
-    """What identifies a fit: method, parameters, training data and sequences."""
-    doc = yaml.safe_dump({"method": method, "params": plain(params), "train": train_sha256,
-                          "sequences": list(train_ids)}, sort_keys=True)
-    return hashlib.sha256(doc.encode()).hexdigest()[:32]
-
-
-def load_fitted(cache: Path | None, key: str) -> Any | None:
-    """The fitted method saved under ``key``, or None. The cache holds only skyscan's own pickles."""
-    if cache is None or not (Path(cache) / f"{key}.pkl").is_file():
-        return None
-    with open(Path(cache) / f"{key}.pkl", "rb") as f:
-        return pickle.load(f)
-
-
-def save_fitted(cache: Path | None, key: str, method: Any) -> None:
-    """Pickle a fitted method under ``key`` (atomically); a method that does not pickle is refit."""
-    if cache is None:
-        return
-    Path(cache).mkdir(parents=True, exist_ok=True)
-    path = Path(cache) / f"{key}.pkl"
-    tmp = temp_path(path)
-    try:
-        with open(tmp, "wb") as f:
-            pickle.dump(method, f, protocol=pickle.HIGHEST_PROTOCOL)
-    except (pickle.PicklingError, TypeError, AttributeError):
-        tmp.unlink(missing_ok=True)
-        return
-    commit(tmp, path)
 
 
 def check_result(result: Any, frame: Frame, where: str) -> FrameResult:

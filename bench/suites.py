@@ -16,7 +16,6 @@ import fnmatch
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
 
 from skyscan.config import from_dict, read_yaml
 from skyscan.errors import ConfigError
