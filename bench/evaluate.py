@@ -127,7 +127,7 @@ def evaluate_run(run_dir: Path, dataset: Path | None = None) -> dict:
         "train": {k: run["train"][k] for k in ("name", "dataset_version", "sha256", "seed")}
         | {"sequences": len(run["train"]["sequences"])},
         "seeds": run.get("seeds"), "protocol": protocol, "host": run.get("host"),
-        "load_avg_1m": run.get("load_avg_1m"),
+        "load_avg_1m": run.get("load_avg_1m"), "code": run.get("code"),
         "run": {"started": run.get("started"), "finished": run.get("finished"), "frames": run.get("frames")},
         "inputs": {"samples": len(samples), "drone_samples": int(samples["is_drone"].sum()),
                    "frames": int(sum(len(s.timestamps_ns) for s in sequences))},

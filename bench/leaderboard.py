@@ -82,7 +82,7 @@ def collect(results_dir: Path) -> dict:
                                "folder")
     suite = from_dict(Suite, yaml.safe_load(suite_file.read_text()), source=str(suite_file))
     record = json.loads(record_file.read_text())
-    tasks, curves, datasets, hosts, dates, loads = [], {}, {}, {}, [], []
+    tasks, curves, datasets, hosts, dates, loads, commits = [], {}, {}, {}, [], [], set()
     for task in suite.tasks:
         rows = []
         task_dir = results_dir / "runs" / task.name
@@ -110,6 +110,9 @@ def collect(results_dir: Path) -> dict:
                                                            "sha256")}
                 hosts[json.dumps(m["meta"].get("host"), sort_keys=True)] = m["meta"].get("host")
                 dates.append(m["meta"]["run"]["finished"])
+                code = m["meta"].get("code") or {}
+                if code.get("git_commit"):
+                    commits.add(code["git_commit"][:12] + (" (with uncommitted changes)" if code["dirty"] else ""))
                 if m["meta"].get("load_avg_1m") is not None:
                     loads.append(m["meta"]["load_avg_1m"])
             rows.append({"method": mdir.name,
@@ -140,7 +143,8 @@ def collect(results_dir: Path) -> dict:
             "skyscan_version": __version__, "datasets": list(datasets.values()),
             "hardware": list(hosts.values()),
             "runs_finished": [min(dates), max(dates)] if dates else None,
-            "load_avg_1m": [min(loads), max(loads)] if loads else None}
+            "load_avg_1m": [min(loads), max(loads)] if loads else None,
+            "code": sorted(commits)}
     return {"meta": meta, "tasks": tasks, "curves": curves}
 
 
@@ -229,6 +233,8 @@ def markdown(data: dict) -> str:
                    f"{d['seed']}): sha256 `{d['sha256']}`")
     if m["runs_finished"]:
         out.append(f"- runs finished {m['runs_finished'][0]} – {m['runs_finished'][1]} (UTC)")
+    if m["code"]:
+        out.append(f"- skyscan source: git commit {', '.join(m['code'])}")
     if m["load_avg_1m"]:
         out.append(f"- load average (1 min) at the end of each run: {m['load_avg_1m'][0]:g}–"
                    f"{m['load_avg_1m'][1]:g} on {m['hardware'][0].get('cpu_count') if m['hardware'] else '?'} "

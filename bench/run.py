@@ -20,6 +20,7 @@ import os
 import platform
 import shutil
 import socket
+import subprocess
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -145,6 +146,22 @@ def host_record() -> dict:
             "numpy": np.__version__}
 
 
+def code_record() -> dict:
+    """The skyscan source the run used: the git commit of a source checkout (and whether it had
+    uncommitted changes), or None for an installed release."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                                text=True, timeout=10)
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return {"git_commit": None, "dirty": None}
+    if commit.returncode != 0:
+        return {"git_commit": None, "dirty": None}
+    return {"git_commit": commit.stdout.strip(), "dirty": bool(dirty.stdout.strip())}
+
+
 def method_version(factory: Any) -> str:
     """The version of the distribution that provides ``factory`` (skyscan's for built-ins)."""
     top = getattr(factory, "__module__", "").split(".")[0]
@@ -268,7 +285,7 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
         "seeds": {"method": spec.seed, "dataset": test_ds.manifest.seed,
                   "train_dataset": train_ds.manifest.seed},
         "protocol": plain(spec.protocol),
-        "skyscan_version": __version__, "format_version": FORMAT_VERSION,
+        "skyscan_version": __version__, "format_version": FORMAT_VERSION, "code": code_record(),
         "host": host_record(),
         "load_avg_1m": round(os.getloadavg()[0], 2),  # a shared machine's timings need this beside them
         "started": started.isoformat(timespec="seconds"),
