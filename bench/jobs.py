@@ -16,12 +16,14 @@ and the other jobs go on.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import shutil
 import sys
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,7 +38,8 @@ from ..generators.dataset import generate_dataset
 from ..generators.presets import resolve
 from .evaluate import evaluate_run
 from .executors import Executor, run_jobs
-from .run import RunSpec, clear_run, plain, run_method
+from .plain import plain
+from .run import RunSpec, clear_run, run_method
 from .suites import LoadedSuite, SplitSpec, Suite, SuiteError, TaskSpec
 
 JOB_FILE = "job.json"
@@ -68,6 +71,7 @@ def prepare_dataset(data_dir: Path, preset: str, version: str, seed: int, execut
         m = load_manifest(out)
         if m.config != to_dict(cfg) or m.seed != seed:
             raise SuiteError(f"{out}: holds another config of {preset} (seed {m.seed}); move it away")
+        Dataset(out).verify_checksums()  # never reuse damaged data
         log(f"reuse   {out}")
         return out
     mode = "resume" if out.exists() and any(out.iterdir()) else "new"
@@ -94,11 +98,14 @@ def shuffle_split(pool: list[str], test_fraction: float, seed: int, k: int) -> t
 
 
 def plan_jobs(suite: Suite, method_names: list[str], datasets: dict[tuple[str, int], Path],
-              out: Path) -> list[Job]:
-    """Every job of the suite, task by task (so later tasks find fits of earlier ones cached)."""
+              out: Path, tasks: list[str] | None = None) -> list[Job]:
+    """Every job of the suite (of ``tasks`` only, if given), task by task, so that later tasks find
+    the fits of earlier ones cached."""
     protocol = to_dict(suite.protocol)
     jobs = []
     for task in suite.tasks:
+        if tasks and task.name not in tasks:
+            continue
         for name in method_names:
             for run_name, spec_kw in _task_runs(suite, task, datasets):
                 run_dir = out / "runs" / task.name / name / run_name
@@ -158,12 +165,38 @@ def execute_job(job: Job) -> dict:
 
 def run_suite(loaded: LoadedSuite, out: Path, *, only: list[str] | None = None,
               executor: Executor | None = None, workers: int | None = None,
-              data_dir: Path | None = None, log: Callable[[str], None] | None = None) -> list[dict]:
-    """Run (or resume) every job of a suite into ``out``; return every job's status."""
+              data_dir: Path | None = None, log: Callable[[str], None] | None = None,
+              tasks: list[str] | None = None) -> list[dict]:
+    """Run (or resume) every job of a suite (of ``tasks`` only) into ``out``; return the statuses."""
     log = log or (lambda s: print(s, file=sys.stderr))
     suite = loaded.suite
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    with _exclusive(out):
+        return _run_suite(loaded, suite, out, only, executor, workers, data_dir, log, tasks)
+
+
+@contextmanager
+def _exclusive(out: Path) -> Iterator[None]:
+    """Hold ``out/.lock`` for the whole run: two benches must never share a results folder."""
+    with open(out / ".lock", "w") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SuiteError(f"{out}: another 'skyscan bench' is running on this folder") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | None,
+               executor: Executor | None, workers: int | None, data_dir: Path | None,
+               log: Callable[[str], None], tasks: list[str] | None) -> list[dict]:
+    unknown = sorted(set(tasks or []) - {t.name for t in suite.tasks})
+    if unknown:
+        raise SuiteError(f"suite {suite.suite} has no task {', '.join(unknown)}; tasks: "
+                         f"{', '.join(t.name for t in suite.tasks)}")
     previous = out / "suite.json"
     record = {"suite": suite.suite, "version": suite.version, "sha256": loaded.sha256,
               "frozen": loaded.frozen}
@@ -175,8 +208,11 @@ def run_suite(loaded: LoadedSuite, out: Path, *, only: list[str] | None = None,
 
     # 1. datasets
     data_dir = Path(data_dir) if data_dir else out / "datasets"
+    needed = {p.dataset for t in suite.tasks if not tasks or t.name in tasks for p in (t.train, t.test)}
     datasets = {}
     for name, d in suite.datasets.items():
+        if name not in needed:
+            continue
         for seed in d.seeds:
             datasets[(name, seed)] = prepare_dataset(data_dir, d.preset, d.dataset_version, seed,
                                                      executor, workers, log)
@@ -185,7 +221,7 @@ def run_suite(loaded: LoadedSuite, out: Path, *, only: list[str] | None = None,
     if not names:
         raise SuiteError(f"suite {suite.suite} matches no registered method (patterns "
                          f"{', '.join(suite.methods)}); see 'skyscan methods'")
-    jobs = plan_jobs(suite, names, datasets, out)
+    jobs = plan_jobs(suite, names, datasets, out, tasks)
     statuses: dict[Path, dict] = {}
     todo = []
     for job in jobs:

@@ -33,7 +33,7 @@ from skyscan.format.atomic import write_text
 from skyscan.version import __version__
 
 from .jobs import JOB_FILE
-from .run import plain
+from .plain import plain
 from .suites import Suite
 
 ARROW = {"higher": "↑", "lower": "↓"}
@@ -82,7 +82,7 @@ def collect(results_dir: Path) -> dict:
                                "folder")
     suite = from_dict(Suite, yaml.safe_load(suite_file.read_text()), source=str(suite_file))
     record = json.loads(record_file.read_text())
-    tasks, curves, datasets, hosts, dates = [], {}, {}, {}, []
+    tasks, curves, datasets, hosts, dates, loads, commits = [], {}, {}, {}, [], [], set()
     for task in suite.tasks:
         rows = []
         task_dir = results_dir / "runs" / task.name
@@ -110,6 +110,11 @@ def collect(results_dir: Path) -> dict:
                                                            "sha256")}
                 hosts[json.dumps(m["meta"].get("host"), sort_keys=True)] = m["meta"].get("host")
                 dates.append(m["meta"]["run"]["finished"])
+                code = m["meta"].get("code") or {}
+                if code.get("git_commit"):
+                    commits.add(code["git_commit"][:12] + (" (with uncommitted changes)" if code["dirty"] else ""))
+                if m["meta"].get("load_avg_1m") is not None:
+                    loads.append(m["meta"]["load_avg_1m"])
             rows.append({"method": mdir.name,
                          "version": first.get("method", {}).get("version"),
                          "params": first.get("method", {}).get("params"),
@@ -126,13 +131,20 @@ def collect(results_dir: Path) -> dict:
                                  sign * (r["cells"][task.rank_by].mean or 0.0), r["method"]))
         for i, r in enumerate(rows):
             r["rank"] = i + 1 if r["cells"][task.rank_by].mean is not None else None
+        info = {}
+        for col in task.columns:
+            cells = [r["cells"][col] for r in rows]
+            info[col] = {"direction": next((c.direction for c in cells if c.direction), None),
+                         "unit": next((c.unit for c in cells if c.unit), None)}
         tasks.append({"name": task.name, "title": task.title, "rank_by": task.rank_by,
-                      "columns": list(task.columns), "rows": rows})
+                      "columns": list(task.columns), "column_info": info, "rows": rows})
     meta = {"suite": suite.suite, "suite_version": suite.version, "suite_sha256": record["sha256"],
             "frozen": record["frozen"], "description": suite.description,
             "skyscan_version": __version__, "datasets": list(datasets.values()),
             "hardware": list(hosts.values()),
-            "runs_finished": [min(dates), max(dates)] if dates else None}
+            "runs_finished": [min(dates), max(dates)] if dates else None,
+            "load_avg_1m": [min(loads), max(loads)] if loads else None,
+            "code": sorted(commits)}
     return {"meta": meta, "tasks": tasks, "curves": curves}
 
 
@@ -149,30 +161,39 @@ def results_json(data: dict) -> dict:
                          "runs": r["runs"], "failed": r["failed"], "errors": r["errors"],
                          "values": values})
         out_tasks.append({"name": t["name"], "title": t["title"], "rank_by": t["rank_by"],
-                          "columns": ["rank", "method", *t["columns"]], "rows": rows})
+                          "columns": ["rank", "method", *t["columns"]], "column_info": t["column_info"],
+                          "rows": rows})
     return plain({"meta": data["meta"], "tasks": out_tasks})
+
+
+def digits_for(value: float, unit: str | None) -> int:
+    """Decimals to show: 4 for ratios in [0, 1] (AUCs near 1 differ in the third), 0 for counts."""
+    if unit == "-" and float(value).is_integer():
+        return 0
+    if unit == "1" and abs(value) <= 1:
+        return 4
+    return 3 if abs(value) < 10 else 1
 
 
 def fmt(cell: Cell) -> str:
     if cell.mean is None:
         return "—"
-    digits = 3 if abs(cell.mean) < 10 else 1
+    digits = digits_for(cell.mean, cell.unit)
     text = f"{cell.mean:.{digits}f}"
     if cell.interval is not None:
         text += f" ± {cell.interval:.{digits}f}"
     return text
 
 
-def header(col: str, cells: list[Cell]) -> str:
-    direction = next((c.direction for c in cells if c.direction), None)
-    unit = next((c.unit for c in cells if c.unit), None)
+def header(col: str, info: dict) -> str:
+    direction, unit = info["direction"], info["unit"]
     unit_txt = f" [{unit}]" if unit and unit not in ("1", "-") else ""
     return f"{col.split('.', 1)[1]}{unit_txt} {ARROW.get(direction, '')}".strip()
 
 
 def markdown_table(task: dict) -> str:
     cols = task["columns"]
-    heads = [header(c, [r["cells"][c] for r in task["rows"]]) for c in cols]
+    heads = [header(c, task["column_info"][c]) for c in cols]
     lines = ["| # | method | runs | " + " | ".join(heads) + " |",
              "|---:|---|---:|" + "---:|" * len(cols)]
     for r in task["rows"]:
@@ -194,6 +215,9 @@ def markdown(data: dict) -> str:
            "metric's own interval where it has one). Timings are wall times on the machine below.", ""]
     for t in data["tasks"]:
         rank = t["rank_by"]
+        if not t["rows"]:
+            out += [f"## {t['title']}", "", "Not run in these results.", ""]
+            continue
         out += [f"## {t['title']}", "", f"Ranked by **{rank}**.", "", markdown_table(t), ""]
         for r in t["rows"]:
             for e in r["errors"]:
@@ -209,6 +233,12 @@ def markdown(data: dict) -> str:
                    f"{d['seed']}): sha256 `{d['sha256']}`")
     if m["runs_finished"]:
         out.append(f"- runs finished {m['runs_finished'][0]} – {m['runs_finished'][1]} (UTC)")
+    if m["code"]:
+        out.append(f"- skyscan source: git commit {', '.join(m['code'])}")
+    if m["load_avg_1m"]:
+        out.append(f"- load average (1 min) at the end of each run: {m['load_avg_1m'][0]:g}–"
+                   f"{m['load_avg_1m'][1]:g} on {m['hardware'][0].get('cpu_count') if m['hardware'] else '?'} "
+                   "cores: the machine was shared, so timings are slower than on an idle one")
     return "\n".join(out) + "\n"
 
 

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import hashlib
 import os
-import pickle
 import platform
 import shutil
 import socket
+import subprocess
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -35,13 +35,15 @@ import yaml
 
 from skyscan.errors import SkyscanError
 from skyscan.format import Dataset
-from skyscan.format.atomic import commit, temp_path, write_text
+from skyscan.format.atomic import write_text
 from skyscan.format.predictions import PREDICTIONS_DIR, PredictionsInfo, PredictionsWriter
 from skyscan.frame import Frame
 from skyscan.registry import methods as registry
 from skyscan.results import FrameResult
 from skyscan.version import FORMAT_VERSION, __version__
 
+from .fit_cache import fit_key, load_fitted, save_fitted
+from .plain import plain
 from .progress import progress
 
 RUN_FILE = "run.yaml"
@@ -144,6 +146,22 @@ def host_record() -> dict:
             "numpy": np.__version__}
 
 
+def code_record() -> dict:
+    """The skyscan source the run used: the git commit of a source checkout (and whether it had
+    uncommitted changes), or None for an installed release."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                                text=True, timeout=10)
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return {"git_commit": None, "dirty": None}
+    if commit.returncode != 0:
+        return {"git_commit": None, "dirty": None}
+    return {"git_commit": commit.stdout.strip(), "dirty": bool(dirty.stdout.strip())}
+
+
 def method_version(factory: Any) -> str:
     """The version of the distribution that provides ``factory`` (skyscan's for built-ins)."""
     top = getattr(factory, "__module__", "").split(".")[0]
@@ -155,60 +173,12 @@ def method_version(factory: Any) -> str:
     return "unknown"
 
 
-def plain(value: Any) -> Any:
-    """``value`` as YAML/JSON-safe builtins (numpy scalars and arrays, tuples, paths)."""
-    if isinstance(value, dict):
-        return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return value
-    return repr(value)
-
-
 def build_method(name: str, params: dict, seed: int | None) -> Any:
     """The registered method ``name`` with ``params``, and ``seed`` where it takes one."""
     method = registry.create(name, **params)
     if seed is not None and "seed" in method.get_params() and "seed" not in params:
         method = registry.create(name, **{**params, "seed": seed})
     return method
-
-
-def fit_key(method: str, params: dict, train_sha256: str, train_ids: list[str]) -> str:
-    """What identifies a fit: method, parameters, training data and sequences."""
-    doc = yaml.safe_dump({"method": method, "params": plain(params), "train": train_sha256,
-                          "sequences": list(train_ids)}, sort_keys=True)
-    return hashlib.sha256(doc.encode()).hexdigest()[:32]
-
-
-def load_fitted(cache: Path | None, key: str) -> Any | None:
-    """The fitted method saved under ``key``, or None. The cache holds only skyscan's own pickles."""
-    if cache is None or not (Path(cache) / f"{key}.pkl").is_file():
-        return None
-    with open(Path(cache) / f"{key}.pkl", "rb") as f:
-        return pickle.load(f)
-
-
-def save_fitted(cache: Path | None, key: str, method: Any) -> None:
-    """Pickle a fitted method under ``key`` (atomically); a method that does not pickle is refit."""
-    if cache is None:
-        return
-    Path(cache).mkdir(parents=True, exist_ok=True)
-    path = Path(cache) / f"{key}.pkl"
-    tmp = temp_path(path)
-    try:
-        with open(tmp, "wb") as f:
-            pickle.dump(method, f, protocol=pickle.HIGHEST_PROTOCOL)
-    except (pickle.PicklingError, TypeError, AttributeError):
-        tmp.unlink(missing_ok=True)
-        return
-    commit(tmp, path)
 
 
 def check_result(result: Any, frame: Frame, where: str) -> FrameResult:
@@ -315,8 +285,9 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
         "seeds": {"method": spec.seed, "dataset": test_ds.manifest.seed,
                   "train_dataset": train_ds.manifest.seed},
         "protocol": plain(spec.protocol),
-        "skyscan_version": __version__, "format_version": FORMAT_VERSION,
+        "skyscan_version": __version__, "format_version": FORMAT_VERSION, "code": code_record(),
         "host": host_record(),
+        "load_avg_1m": round(os.getloadavg()[0], 2),  # a shared machine's timings need this beside them
         "started": started.isoformat(timespec="seconds"),
         "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "frames": len(rows),

@@ -25,7 +25,12 @@ SUITE_FILE = "suite.yaml"
 LEADERBOARDS_DIR = Path(__file__).resolve().parents[1] / "leaderboards"
 
 #: sha256 of every published suite file, by (name, version).
-FROZEN: dict[tuple[str, int], str] = {}
+FROZEN: dict[tuple[str, int], str] = {
+    ("quick", 1): "73581711c2e6d139c024b9a75398f681680cd1bfa7b9025318d219064b4d8bc4",
+    ("paper", 1): "201fbf8ca3c29a1408a9c460f3537e3ed8f910709218d5b9820de08edf258127",
+    ("range", 1): "11e630a9c57b7b1455d74168d23f40d4b5f777a24c75ec7b7f8b586d40e27ff3",
+    ("tracking", 1): "02d5bdadef8873b68fd1249407077dc7b5a02e3e91046f0e433a3d7e71ba9e7e",
+}
 
 
 class SuiteError(ConfigError):
@@ -103,6 +108,8 @@ class ProtocolSpec:
     sensor_rate_hz: float = 10.0
     range_bins_m: tuple[float, ...] = (0.0, 10.0, 20.0, 30.0, 50.0, 120.0)
     track_statuses: tuple[str, ...] = ("confirmed", "coasting")
+    per_range: bool = False
+    bootstrap: int = 200
 
     def __post_init__(self) -> None:
         if self.match_threshold_m <= 0 or self.sensor_rate_hz <= 0:
