@@ -29,6 +29,9 @@ FROZEN: dict[tuple[str, int], str] = {
     ("quick", 1): "73581711c2e6d139c024b9a75398f681680cd1bfa7b9025318d219064b4d8bc4",
     ("paper", 1): "201fbf8ca3c29a1408a9c460f3537e3ed8f910709218d5b9820de08edf258127",
     ("range", 1): "11e630a9c57b7b1455d74168d23f40d4b5f777a24c75ec7b7f8b586d40e27ff3",
+    ("quick", 2): "2242bb0df4aa7674df6f9c439de1ecfdad3ae2d3af2696d59e36a51d45ced87a",
+    ("paper", 2): "3cb2c359a6e5264d927b28e458ea555baa3c54ca9a194c802e5eeee27fa61bcd",
+    ("range", 2): "db52e4bddc88a0d0a51ec25c14009ae8a5f082b180f15b6239fbca06217411cc",
     ("tracking", 1): "02d5bdadef8873b68fd1249407077dc7b5a02e3e91046f0e433a3d7e71ba9e7e",
 }
 

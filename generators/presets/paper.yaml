@@ -7,7 +7,7 @@
 # these, 1000 scenes give about the paper's 3700 scanned objects (>= 5 points), about 400 of them
 # drones: an upright HDL-64E sees nothing above +2 degrees, so most drones are out of its view.
 name: paper
-dataset_version: "1"
+dataset_version: "2"  # 2: no spheres (the paper names none); flights bounded
 description: The paper's 1000 single-frame scenes (section 2), HDL-64E, 4:1 train/test.
 seed: 2019
 train_fraction: 0.8

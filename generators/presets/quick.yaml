@@ -1,7 +1,7 @@
 # quick: the demo. A few hundred paper-like single-frame scenes and a few short sequences
 # (canopy passes, near-constant-velocity flights, a crossing), generated in well under a minute.
 name: quick
-dataset_version: "1"
+dataset_version: "2"  # 2: bounded (Ornstein-Uhlenbeck) flights, clear of each other
 description: Demo dataset - 300 paper-like scenes and five short sequences.
 seed: 1
 train_fraction: 0.8

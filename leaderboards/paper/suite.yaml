@@ -1,6 +1,7 @@
 # The paper's reproduction (paper.md sections 4 and 5). Frozen: a change is a new version.
+# Version 2 (2026-12-13): the paper and quick presets at dataset version 2; version 1 is in git history.
 suite: paper
-version: 1
+version: 2
 frozen: "2026-12-13"
 description: >-
   The paper's detection protocol on the paper preset (1000 single-frame scenes, HDL-64E): 10
@@ -9,7 +10,7 @@ description: >-
   training. Tracking: the canopy pass (paper section 5.1), with the detector fitted on the paper
   train split.
 datasets:
-  paper: {preset: paper, dataset_version: "1", seeds: [2019]}
+  paper: {preset: paper, dataset_version: "2", seeds: [2019]}
   canopy: {preset: canopy-pass, dataset_version: "1", seeds: [51]}
 protocol:
   match_threshold_m: 1.0

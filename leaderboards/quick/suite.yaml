@@ -1,7 +1,8 @@
 # The demo suite: `make demo` runs it end to end. Frozen: a change is a new version, never an edit
+# Version 2 (2026-12-13): the paper and quick presets at dataset version 2; version 1 is in git history.
 # (skyscan.bench.suites.FROZEN holds this file's sha256).
 suite: quick
-version: 1
+version: 2
 frozen: "2026-12-13"
 description: >-
   The demo. Every registered method is fitted on the train split of the quick preset (240
@@ -9,7 +10,7 @@ description: >-
   two canopy passes, two straight flights, one crossing). Detection over every test cluster,
   tracking over the five sequences. Minutes on two cores.
 datasets:
-  quick: {preset: quick, dataset_version: "1", seeds: [1]}
+  quick: {preset: quick, dataset_version: "2", seeds: [1]}
 protocol:
   match_threshold_m: 1.0
   min_points: 5

@@ -1,13 +1,14 @@
 # Detection and tracking against distance. Frozen: a change is a new version.
+# Version 2 (2026-12-13): the paper and quick presets at dataset version 2; version 1 is in git history.
 suite: range
-version: 1
+version: 2
 frozen: "2026-12-13"
 description: >-
   How far out methods work. Detection: ROC-AUC per range bin on the paper preset's held-out test
   split. Tracking: a drone flying straight out from 5 m, level with the sensor, until the sensor
   loses it (range-sweep, 5 sequences), coverage per range bin.
 datasets:
-  paper: {preset: paper, dataset_version: "1", seeds: [2019]}
+  paper: {preset: paper, dataset_version: "2", seeds: [2019]}
   sweep: {preset: range-sweep, dataset_version: "1", seeds: [54]}
 protocol:
   match_threshold_m: 1.0
