@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from skyscan.config import config_sha256, dump_yaml, to_dict
 from skyscan.errors import ConfigError, DatasetExistsError, LayoutError, OutputError, SkyscanError
@@ -121,6 +122,12 @@ def test_pools(group: GroupConfig) -> GroupConfig:
     return dataclasses.replace(group, scene=scene)
 
 
+def one_blas_thread() -> None:
+    """Limit this process to one BLAS / OpenMP thread (a pool worker's initializer): with one
+    worker per core, nested thread pools only fight for the cores."""
+    threadpool_limits(1)
+
+
 def write_job(job: SequenceJob) -> SequenceRecord:
     """Generate and write one sequence (runs in a worker process)."""
     try:
@@ -195,13 +202,15 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
         on_progress(done, total)
     workers = workers or os.cpu_count() or 1
     if workers == 1 or total - done <= 1:
-        for job in jobs():
-            writer.add(write_job(job))
-            done += 1
-            if on_progress:
-                on_progress(done, total)
+        with threadpool_limits(1):  # the sequences are the parallelism; BLAS threads only contend
+            for job in jobs():
+                writer.add(write_job(job))
+                done += 1
+                if on_progress:
+                    on_progress(done, total)
     else:
-        pool_cm = executor.pool(workers) if executor is not None else ProcessPoolExecutor(workers)
+        pool_cm = executor.pool(workers) if executor is not None else \
+            ProcessPoolExecutor(workers, initializer=one_blas_thread)
         with pool_cm as pool:
             pending = set()
             queue = jobs()
