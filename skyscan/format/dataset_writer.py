@@ -1,7 +1,7 @@
 """Write a dataset folder so that a crash loses at most the sequence in flight.
 
 Each finished sequence file is renamed into ``sequences/`` and then recorded, with its sha256, in
-the journal ``.skyscan-journal.jsonl`` (fsynced line by line). The manifest ``dataset.yaml`` is
+the journal ``.skyscan-journal.jsonl`` (flushed line by line, fsynced at most once a second). The manifest ``dataset.yaml`` is
 written last, after every sequence file has been flushed to disk, so a folder without it is, by
 construction, incomplete (``validate`` says so). ``resume`` keeps the journalled sequences whose
 checksums still verify and lets the caller write only the rest.
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 from typing import Literal
 
@@ -41,10 +42,16 @@ class DatasetWriter:
     mode : {"new", "overwrite", "resume"}
         ``new`` refuses a non-empty folder; ``overwrite`` clears a previous skyscan dataset (and
         refuses a folder that is not one); ``resume`` continues an interrupted run.
+    sync_interval_s : float
+        The journal is fsynced at most this often (s); 0 fsyncs every line. A process killed
+        mid-run loses no journalled sequence either way; a power cut loses at most the lines of
+        the last interval, which resume then writes again.
     """
 
-    def __init__(self, root: Path, config_sha256: str, mode: Mode = "new"):
+    def __init__(self, root: Path, config_sha256: str, mode: Mode = "new", sync_interval_s: float = 1.0):
         self.root = Path(root)
+        self.sync_interval_s = sync_interval_s
+        self._last_sync = -float("inf")
         self.config_sha256 = config_sha256
         self.seq_dir = self.root / SEQUENCES_DIR
         self.journal = self.root / JOURNAL_NAME
@@ -113,10 +120,16 @@ class DatasetWriter:
         return [manifest] + [p for p in files if p.is_file()]
 
     def _append(self, entry: dict) -> None:
+        # every line reaches the kernel at once (a killed process loses nothing); the fsync that
+        # makes it survive a power cut is batched, at most one per ``sync_interval_s``: a lost
+        # line only means its sequence is written again on resume
         with open(self.journal, "a") as f:
             f.write(json.dumps(entry) + "\n")
             f.flush()
-            os.fsync(f.fileno())
+            now = time.monotonic()
+            if now - self._last_sync >= self.sync_interval_s:
+                os.fsync(f.fileno())
+                self._last_sync = now
 
     def _recover(self) -> dict[str, SequenceRecord]:
         if (self.root / MANIFEST_NAME).exists():
