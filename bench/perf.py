@@ -47,98 +47,149 @@ def _best(fn, repeat: int) -> float:
     return min(_times(fn, repeat))
 
 
-def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper", subrays: int = 0) -> dict:
-    """Full generator vs bare Embree on the first ``scans`` scenes of ``preset``.
+def _stats(values) -> dict:
+    v = np.asarray(values, float)
+    return {"min": float(v.min()), "median": float(np.median(v)), "max": float(v.max())}
 
-    The generator's time includes building the tree and drone pools' meshes and BVHs as the scans
-    need them (after the first scan, which warms the caches of both sides); over a whole dataset
-    that cost is spread thinner than over a few hundred scans. ``subrays`` > 0 turns on a 2 mrad
-    beam footprint of that many sub-rays; the bare reference then also casts all the sub-rays
-    (``ratio_vs_bare_subrays``), besides the one ray per firing of ``ratio``.
+
+def _timed(fn) -> tuple[float, float]:
+    """(wall, CPU) seconds of ``fn()``; CPU counts every thread of this process."""
+    c0, t0 = time.process_time(), time.perf_counter()
+    fn()
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
+def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper", subrays: int = 0) -> dict:
+    """Full generator vs a bare Embree cast of the same rays, interleaved scene by scene.
+
+    For every scene (a one-sweep sequence of ``preset``'s first group, seeded as ``perf`` seeds it)
+    and repetition, the generator writes the whole sequence file (``write_job``: objects, meshes,
+    BVHs, casting, noise, labels, MCAP) and the bare side casts the sweep's rays once against an
+    Embree scene of the same kind of scene's triangles (built outside its timing); which side goes
+    first alternates, so outside load lands on both alike. Both run with one BLAS thread
+    (threadpoolctl). The ratio of each (scene, repetition) is bare time / generator time; its
+    min / median / max are reported, with the wall and CPU time per scan of each side (CPU / wall
+    > 1 means a side used more than one core). ``subrays`` > 0 turns on a 2 mrad beam footprint of
+    that many sub-rays; the bare side then casts all of them.
     """
     import dataclasses
 
-    from ..generators.config import BeamConfig
-    from embreex import rtcore, rtcore_scene
+    from embreex import rtcore_scene
     from embreex.mesh_construction import TriangleMesh
+    from threadpoolctl import threadpool_limits
 
     from skyscan.config import dump_yaml
-    from ..generators.dataset import GENERATOR_NAME, SequenceJob, write_job
-    from ..generators.presets import resolve
-    from ..generators.scenarios import build_objects
-    from ..generators.sensors import sensor_model, sweep_rays
-    from ..generators.sequence import mount_pose
     from skyscan.frame import SequenceInfo
     from skyscan.version import FORMAT_VERSION
 
+    from ..generators.config import BeamConfig
+    from ..generators.dataset import GENERATOR_NAME, SequenceJob, write_job
+    from ..generators.presets import resolve
+    from ..generators.raycast import SweepGeometry, embree_device
+    from ..generators.scenarios import build_objects
+    from ..generators.sensors import sensor_model, sweep_rays
+    from ..generators.sequence import mount_pose
+
     cfg, _ = resolve(preset)
-    group = cfg.groups[0]
+    group = dataclasses.replace(cfg.groups[0], frames=1)
     if subrays > 0:
         beam = BeamConfig(divergence_mrad=2.0, subrays=subrays)
         group = dataclasses.replace(group, sensor=dataclasses.replace(group.sensor, beam=beam))
     seeds = np.random.SeedSequence(cfg.seed).spawn(scans)
     config_yaml = dump_yaml(cfg)
     rays = sweep_rays(sensor_model(group.sensor.model), group.sensor.rotation_hz)
-    with tempfile.TemporaryDirectory() as tmp:
+    pose = mount_pose(group)
+    if subrays > 0:
+        dirs = SweepGeometry.from_pose(rays, pose, 2e-3, subrays).cast_directions
+    else:
+        dirs = np.ascontiguousarray(rays.directions @ pose[:3, :3].T.astype(np.float32))
+    dirs = np.ascontiguousarray(dirs, np.float32)
+    origins = np.ascontiguousarray(np.broadcast_to(pose[:3, 3].astype(np.float32), dirs.shape))
+    far = np.full(len(dirs), 121.0, np.float32)
+    device = embree_device()
+
+    def bare_scene(seed):
+        objs = build_objects(np.random.default_rng(seed), group, 0.1, np.array([0.0, 0.1]))
+        scene = rtcore_scene.EmbreeScene(device)
+        TriangleMesh(scene, np.concatenate([o.world_vertices(0.0)[o.mesh.faces] for o in objs]).astype(np.float32))
+        scene.run(origins[:1], dirs[:1])  # commit: build the BVH outside the timing
+        return scene
+
+    gen_wall, gen_cpu, bare_wall, bare_cpu, ratios = [], [], [], [], []
+    with tempfile.TemporaryDirectory() as tmp, threadpool_limits(1):
         jobs = [SequenceJob(f"s{i:05d}", group, seed, Path(tmp) / f"s{i:05d}.mcap",
                             SequenceInfo(f"s{i:05d}", FORMAT_VERSION, "perf", GENERATOR_NAME, preset, i, "-",
                                          group.sensor.model), config_yaml)
                 for i, seed in enumerate(seeds)]
-        write_job(jobs[0])  # warm the per-sensor caches (ray directions, mesh templates)
-        gen_times = _times(lambda: [write_job(j) for j in jobs], max(repeat, 2))
-        t_cold, t_gen = gen_times[0], min(gen_times[1:])
+        write_job(jobs[0])  # warm the per-sensor caches (ray directions, mesh templates, pools)
+        for r in range(repeat):
+            for k, (job, seed) in enumerate(zip(jobs, seeds)):
+                scene = bare_scene(seed)
+                sides = {}
+                for side in (("gen", "bare") if (k + r) % 2 == 0 else ("bare", "gen")):
+                    if side == "gen":
+                        sides[side] = _timed(lambda: write_job(job))
+                    else:
+                        sides[side] = _timed(lambda: scene.run(origins, dirs, dists=far.copy(), output=1))
+                del scene
+                gen_wall.append(sides["gen"][0])
+                gen_cpu.append(sides["gen"][1])
+                bare_wall.append(sides["bare"][0])
+                bare_cpu.append(sides["bare"][1])
+                ratios.append(sides["bare"][0] / sides["gen"][0])
         mb = sum(j.path.stat().st_size for j in jobs) / 1e6
-
-    # the bare reference: the same scenes' triangles in one Embree scene, one full cast per sweep
-    pose = mount_pose(group)
-    dirs = np.ascontiguousarray(rays.directions @ pose[:3, :3].T.astype(np.float32))
-    origins = np.ascontiguousarray(np.broadcast_to(pose[:3, 3].astype(np.float32), dirs.shape))
-    # each scene is built (untimed) and then cast at once, as the generator does, so that both
-    # cast against a BVH that is fresh in the cache; the best of `repeat` casts counts
-    device = rtcore.EmbreeDevice()  # one device for all (embreex makes one per scene otherwise)
-    dists = np.full(len(dirs), 121.0, np.float32)
-    t_bare = t_bare_sub = 0.0
-    if subrays > 0:
-        from ..generators.raycast import SweepGeometry
-
-        sub_dirs = SweepGeometry.from_pose(rays, pose, 2e-3, subrays).cast_directions
-        sub_origins = np.ascontiguousarray(np.broadcast_to(origins[:1], sub_dirs.shape))
-        sub_dists = np.full(len(sub_dirs), 121.0, np.float32)
-    for seed in seeds:
-        objs = build_objects(np.random.default_rng(seed), group, 0.1, np.array([0.0, 0.1]))
-        scene = rtcore_scene.EmbreeScene(device)
-        tri = np.concatenate([o.world_vertices(0.0)[o.mesh.faces] for o in objs]).astype(np.float32)
-        TriangleMesh(scene, tri)
-        scene.run(origins[:1], dirs[:1])  # commit: build the BVH outside the timing
-        best = best_sub = np.inf
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            scene.run(origins, dirs, dists=dists.copy(), output=1)
-            best = min(best, time.perf_counter() - t0)
-            if subrays > 0:
-                t0 = time.perf_counter()
-                scene.run(sub_origins, sub_dirs, dists=sub_dists.copy(), output=1)
-                best_sub = min(best_sub, time.perf_counter() - t0)
-        t_bare += best
-        t_bare_sub += best_sub if subrays > 0 else 0.0
-    n_rays = len(dirs)
-    extra = {}
-    if subrays > 0:
-        extra = {"subrays": subrays, "divergence_mrad": 2.0, "bare_embree_subray_scans_per_s": scans / t_bare_sub,
-                 "ratio_vs_bare_subrays": t_bare_sub / t_gen}
+    ms = lambda v: {k: 1e3 * x for k, x in _stats(v).items()}  # noqa: E731
     return {
-        "preset": preset, "scans": scans, "rays_per_scan": n_rays, **extra,
-        "generator_scans_per_s": scans / t_gen, "bare_embree_scans_per_s": scans / t_bare,
-        "generator_cold_scans_per_s": scans / t_cold,
-        "generator_mrays_per_s": scans * n_rays / t_gen / 1e6,
-        "bare_embree_mrays_per_s": scans * n_rays / t_bare / 1e6,
-        "ratio": t_bare / t_gen, "ratio_cold": t_bare / t_cold, "mcap_mb_written": mb,
+        "preset": preset, "scans": scans, "repeat": repeat, "rays_per_scan": len(dirs), "subrays": subrays,
+        "blas_threads": 1, "ratio": _stats(ratios),
+        "generator_ms_per_scan": ms(gen_wall), "bare_embree_ms_per_scan": ms(bare_wall),
+        "generator_cores": float(np.sum(gen_cpu) / np.sum(gen_wall)),
+        "bare_embree_cores": float(np.sum(bare_cpu) / np.sum(bare_wall)),
+        "generator_scans_per_s": float(1 / np.median(gen_wall)),
+        "bare_embree_scans_per_s": float(1 / np.median(bare_wall)),
+        "mcap_mb_written": mb, "load_average": list(os.getloadavg()),
     }
 
 
-def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
-    """Reading through skyscan vs raw mcap iteration of the same files, both checking chunk CRCs."""
+def _zstd_limit(path: Path):
+    """A function reading ``path`` and zstd-decompressing each of its chunks, nothing else: the
+    floor under any reader of the file (no CRC, no parsing). The chunk offsets come from the
+    file's summary, read once, untimed, with the ``mcap`` library."""
+    import struct
+
+    import zstandard
     from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    chunks = [(c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes] if summary else []
+    dctx = zstandard.ZstdDecompressor()
+    head = struct.Struct("<BQQQQIi")  # opcode, length, start, end, uncompressed size, crc, len(compression)
+
+    def limit() -> int:
+        n = 0
+        with open(path, "rb") as f:
+            for start, length in chunks:
+                f.seek(start)
+                raw = memoryview(f.read(length))
+                _, _, _, _, size, _, clen = head.unpack_from(raw, 0)
+                pos = head.size + clen + 8
+                n += len(dctx.decompress(raw[pos:], max_output_size=size))
+        return n
+
+    return limit
+
+
+def perf_io(dataset: Path | None = None, repeat: int = 5) -> dict:
+    """Reading through skyscan vs raw mcap iteration and vs the read + zstd floor, file by file.
+
+    For every file and repetition the three sides run back to back (their order rotates), so that
+    a busy machine slows all alike; per-file ratios (skyscan rate / other rate) are reported as
+    min / median / max, with the CPU time of each side and the cost of opening a file. skyscan
+    and ``mcap`` both check every chunk's CRC; the floor only reads and decompresses.
+    """
+    from mcap.reader import make_reader
+    from threadpoolctl import threadpool_limits
 
     from skyscan.format import Dataset
 
@@ -170,34 +221,44 @@ def perf_io(dataset: Path | None = None, repeat: int = 3) -> dict:
             points += len(fr.points)
         return frames, points
 
-    payload = sum(raw(p) for p in paths)  # warm both sides' caches
+    def opened(sid) -> None:
+        with ds.open(sid):
+            pass
+
+    limits = [_zstd_limit(p) for p in paths]
+    payload = sum(raw(p) for p in paths)  # warm every side's caches
     frames, points = map(sum, zip(*(ours(s) for s in ds.sequence_ids)))
-    # the two sides interleaved file by file (which goes first alternates), so that a busy
-    # machine slows both alike; one ratio per repetition
-    t_raw, t_ours = [], []
-    for r in range(repeat):
-        a = b = 0.0
-        for k, (sid, path) in enumerate(zip(ds.sequence_ids, paths)):
-            for side in ((0, 1) if (k + r) % 2 == 0 else (1, 0)):
-                t0 = time.perf_counter()
-                raw(path) if side == 0 else ours(sid)
-                dt = time.perf_counter() - t0
-                if side == 0:
-                    a += dt
-                else:
-                    b += dt
-        t_raw.append(a)
-        t_ours.append(b)
-    ratios = sorted(x / y for x, y in zip(t_raw, t_ours))
-    best_raw, best_ours = min(t_raw), min(t_ours)
+    for lim in limits:
+        lim()
+    names = ("mcap", "skyscan", "zstd_floor", "open")
+    wall = {k: [] for k in names}
+    cpu = {k: [] for k in names}
+    vs_mcap, vs_floor = [], []
+    with threadpool_limits(1):
+        for r in range(repeat):
+            for k, (sid, path, lim) in enumerate(zip(ds.sequence_ids, paths, limits)):
+                fns = {"mcap": lambda: raw(path), "skyscan": lambda: ours(sid), "zstd_floor": lim,
+                       "open": lambda: opened(sid)}
+                order = names[(k + r) % 3:3] + names[:(k + r) % 3] + ("open",)
+                got = {}
+                for side in order:
+                    got[side] = _timed(fns[side])
+                    wall[side].append(got[side][0])
+                    cpu[side].append(got[side][1])
+                vs_mcap.append(got["mcap"][0] / got["skyscan"][0])
+                vs_floor.append(got["zstd_floor"][0] / got["skyscan"][0])
+    tot = {k: np.sum(v) / repeat for k, v in wall.items()}
     out = {
         "dataset": str(dataset), "sequences": len(paths), "frames": frames, "points": points,
         "file_mb": size / 1e6, "payload_mb": payload / 1e6, "compression": "zstd chunks (4 MiB)",
-        "bytes_per_frame": size / frames, "bytes_per_point": size / max(points, 1),
-        "raw_mcap_frames_per_s": frames / best_raw, "skyscan_frames_per_s": frames / best_ours,
-        "raw_mcap_mb_per_s": size / 1e6 / best_raw, "skyscan_mb_per_s": size / 1e6 / best_ours,
-        "ratio": float(np.median(ratios)), "ratio_min": ratios[0], "ratio_max": ratios[-1],
-        "repeats": repeat,
+        "bytes_per_frame": size / frames, "bytes_per_point": size / max(points, 1), "repeats": repeat,
+        "ratio_vs_mcap": _stats(vs_mcap), "ratio_vs_zstd_floor": _stats(vs_floor),
+        "mcap_frames_per_s": frames / tot["mcap"], "skyscan_frames_per_s": frames / tot["skyscan"],
+        "zstd_floor_frames_per_s": frames / tot["zstd_floor"],
+        "skyscan_mb_per_s": size / 1e6 / tot["skyscan"],
+        "open_us": {k: 1e6 * v for k, v in _stats(wall["open"]).items()},
+        "cores": {k: float(np.sum(cpu[k]) / np.sum(wall[k])) for k in names},
+        "load_average": list(os.getloadavg()),
     }
     if tmp is not None:
         tmp.cleanup()
@@ -375,21 +436,33 @@ def _print_tracking(res: dict) -> None:
               f"{r['realtime_factor']:>8.1f}{r['fps_vs_detection_only']:>8.2f}   {stages}")
 
 
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, dict) and set(v) == {"min", "median", "max"}:
+        return f"{v['min']:.4g} / {v['median']:.4g} / {v['max']:.4g}  (min / median / max)"
+    if isinstance(v, dict):
+        return "  ".join(f"{k}={_fmt(x)}" for k, x in v.items())
+    if isinstance(v, list):
+        return " ".join(_fmt(x) for x in v)
+    return str(v)
+
+
 def _print(title: str, rows: dict) -> None:
     print(title)
     for k, v in rows.items():
-        print(f"  {k:<26} {v:.4g}" if isinstance(v, float) else f"  {k:<26} {v}")
+        print(f"  {k:<26} {_fmt(v)}")
 
 
 def run_perf(args: argparse.Namespace) -> int:
     if args.what == "generate":
         res = perf_generate(scans=args.scans or 300, repeat=args.repeat, subrays=getattr(args, "subrays", 0))
-        _print("perf generate (one core; ratio = generator rate / bare Embree rate, target >= 0.6 without\n"
-               "  sub-rays; cold = the first pass, which also builds the tree and drone pools)", res)
+        _print("perf generate (interleaved scene by scene, one BLAS thread each; ratio = bare Embree cast\n"
+               "  time / generator time per scan, min/median/max; target >= 0.7)", res)
     elif args.what == "io":
-        res = perf_io(args.dataset, repeat=args.repeat)
-        _print("perf io (ratio = skyscan rate / raw mcap rate, both checking CRCs, interleaved file by file;\n"
-               "  median, min and max over the repetitions; target >= 0.9)", res)
+        res = perf_io(args.dataset, repeat=max(args.repeat, 1))
+        _print("perf io (interleaved file by file; ratio = skyscan rate / other rate per file, min/median/max;\n"
+               "  skyscan and mcap check CRCs; targets >= 0.9 vs mcap, >= 0.6 vs the zstd floor)", res)
     elif args.what == "segment":
         res = perf_segment(scans=args.scans or 20, repeat=args.repeat)
         _print("perf segment (one thread each, interleaved; ratio = DBSCAN time / RBNN time, target >= 20)", res)
