@@ -90,8 +90,10 @@ class EmbreeMesh:
     def __init__(self, mesh: ObjectMesh):
         self.scene = rtcore_scene.EmbreeScene(embree_device())
         tri = mesh.vertices[mesh.faces]
-        # embreex copies element by element; its unindexed path is the cheaper one to fill
-        TriangleMesh(self.scene, np.ascontiguousarray(tri, np.float32))
+        # the indexed buffers: the same float32 triangles in the same order (so the same BVH and
+        # hits), about half embreex's per-triangle copying cost of the unindexed path
+        TriangleMesh(self.scene, np.ascontiguousarray(mesh.vertices, np.float32),
+                     np.ascontiguousarray(mesh.faces, np.int32))
         n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         self.normals = (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
         self.reflectivity = mesh.reflectivity
@@ -99,17 +101,13 @@ class EmbreeMesh:
     def cast(self, origins: np.ndarray, directions: np.ndarray, max_t: float):
         """(ray index, distance, face) of the rays that hit, nearer than ``max_t``.
 
-        Two passes: the first returns only the triangle hit (cheap), the second the distance for
-        the rays that hit.
+        One pass returning the triangle and the distance together.
         """
         dists = np.full(len(directions), max_t, np.float32)
-        face = self.scene.run(origins, directions, dists=dists)
+        out = self.scene.run(origins, directions, dists=dists, output=1)
+        face = out["primID"]
         idx = np.flatnonzero(face >= 0)
-        if not len(idx):
-            return idx, np.zeros(0, np.float32), np.zeros(0, np.int32)
-        t = self.scene.run(np.take(origins, idx, axis=0), np.take(directions, idx, axis=0),
-                           query="DISTANCE")
-        return idx, np.asarray(t, np.float32), face[idx]
+        return idx, np.asarray(out["tfar"][idx], np.float32), face[idx]
 
 
 _EMBREE: "weakref.WeakKeyDictionary[ObjectMesh, EmbreeMesh]" = weakref.WeakKeyDictionary()
