@@ -147,6 +147,22 @@ def write_job(job: SequenceJob) -> SequenceRecord:
     return w.record
 
 
+def write_jobs(jobs: list[SequenceJob]) -> list[SequenceRecord]:
+    """:func:`write_job` for a batch of sequences (one pool task: fewer round trips)."""
+    return [write_job(job) for job in jobs]
+
+
+def _batches(jobs: Iterator[SequenceJob], size: int) -> Iterator[list[SequenceJob]]:
+    batch: list[SequenceJob] = []
+    for job in jobs:
+        batch.append(job)
+        if len(batch) == size:
+            yield batch
+            batch = []
+    if batch:
+        yield batch
+
+
 def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode: str = "new",
                      workers: int | None = None, executor: Any = None,
                      on_progress: Callable[[int, int], None] | None = None) -> Manifest:
@@ -211,23 +227,27 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
     else:
         pool_cm = executor.pool(workers) if executor is not None else \
             ProcessPoolExecutor(workers, initializer=one_blas_thread)
+        # sequences go out in batches (at least 8 per worker, at most 16 sequences each), so
+        # that a dataset of many short sequences does not spend its time on round trips
+        size = max(1, min(16, (total - done) // (8 * workers)))
         with pool_cm as pool:
             pending = set()
-            queue = jobs()
-            for job in queue:  # keep a bounded number in flight, so an interrupt loses little
-                pending.add(pool.submit(write_job, job))
-                if len(pending) >= 4 * workers:
+            queue = _batches(jobs(), size)
+            for batch in queue:  # keep a bounded number in flight, so an interrupt loses little
+                pending.add(pool.submit(write_jobs, batch))
+                if len(pending) >= 2 * workers:
                     break
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for f in finished:
-                    writer.add(f.result())
-                    done += 1
-                    if on_progress:
-                        on_progress(done, total)
+                    for record in f.result():
+                        writer.add(record)
+                        done += 1
+                        if on_progress:
+                            on_progress(done, total)
                     nxt = next(queue, None)
                     if nxt is not None:
-                        pending.add(pool.submit(write_job, nxt))
+                        pending.add(pool.submit(write_jobs, nxt))
     return writer.finish(name=cfg.name, dataset_version=cfg.dataset_version, seed=cfg.seed,
                          preset=preset, config=to_dict(cfg), order=[s for s, _ in iter_plan(cfg)],
                          splits=split, licence=DATA_LICENCE, datasheet=datasheet(cfg))

@@ -100,3 +100,16 @@ def test_perf_generate_and_io_report_interleaved_spreads(tmp_path: Path):
         assert 0 < io[k]["min"] <= io[k]["median"] <= io[k]["max"], k
     assert io["frames"] == sum(s.frames for s in skyscan.open(src).manifest.sequences)
     assert np.isfinite(io["skyscan_frames_per_s"])
+
+
+def test_batched_pool_writes_the_same_files_as_one_process(tmp_path: Path):
+    import dataclasses
+
+    cfg, preset = resolve("tiny")
+    cfg = dataclasses.replace(cfg, groups=(dataclasses.replace(cfg.groups[0], count=36),))
+    assert 36 // (8 * 2) > 1  # the pool gets batches of more than one sequence
+    gen_dataset.generate_dataset(cfg, tmp_path / "one", preset=preset, workers=1)
+    gen_dataset.generate_dataset(cfg, tmp_path / "two", preset=preset, workers=2)
+    shas = [{s.id: s.sha256 for s in skyscan.open(tmp_path / d).manifest.sequences} for d in ("one", "two")]
+    assert shas[0] == shas[1] and len(shas[0]) == 36
+    assert [b for b in gen_dataset._batches(iter(range(7)), 3)] == [[0, 1, 2], [3, 4, 5], [6]]
