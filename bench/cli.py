@@ -188,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     pr.set_defaults(func=_cmd_protocol)
 
     pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")
-    pf.add_argument("what", choices=["generate", "segment", "classify", "pipeline", "io"])
+    pf.add_argument("what", choices=["generate", "segment", "classify", "pipeline", "io", "memory"])
     pf.add_argument("--dataset", type=Path, default=None,
                     help="read this dataset (perf io); default: generate a temporary one")
     pf.add_argument("--scans", type=int, default=None, help="how many scans to time")

@@ -7,6 +7,9 @@
     Frames and MB per second reading a dataset through skyscan against raw ``mcap`` iteration of
     the same files with the ``mcap`` reader's CRC checks on (skyscan checks every chunk's CRC too),
     plus file size per frame.
+``memory``
+    Peak RSS of generating (the largest worker) and of reading a growing part of a dataset, each
+    in a fresh process (:mod:`.perf_memory`).
 ``segment``
     RBNN against scikit-learn's ``DBSCAN(eps=r, min_samples=1)`` on the same frames, interleaved
     frame by frame, one thread each, partitions checked identical: ``paper`` frames and full
@@ -475,6 +478,12 @@ def run_perf(args: argparse.Namespace) -> int:
                                     "--detector CHECKPOINT (from skyscan track --train)")
         res = perf_tracking(args.dataset, args.detector, frames=args.scans, repeat=args.repeat)
         _print_tracking(res)
+    elif args.what == "memory":
+        from .perf_memory import perf_memory
+
+        res = perf_memory(dataset=args.dataset)
+        _print("perf memory (peak RSS, MB: generate paper with 2 workers, then read 1 .. all of its sequences,\n"
+               "  each in a fresh process; targets: <= 300 MB a worker, reading flat in the sequences read)", res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet")
     if args.json:

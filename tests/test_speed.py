@@ -113,3 +113,12 @@ def test_batched_pool_writes_the_same_files_as_one_process(tmp_path: Path):
     shas = [{s.id: s.sha256 for s in skyscan.open(tmp_path / d).manifest.sequences} for d in ("one", "two")]
     assert shas[0] == shas[1] and len(shas[0]) == 36
     assert [b for b in gen_dataset._batches(iter(range(7)), 3)] == [[0, 1, 2], [3, 4, 5], [6]]
+
+
+def test_perf_memory_reads_growing_parts_of_a_dataset(tmp_path: Path):
+    from skyscan.bench.perf_memory import perf_memory
+
+    src = write_dataset(tmp_path / "src", n_sequences=3, n_frames=2)
+    res = perf_memory(dataset=src)
+    assert res["read_frames_by_sequences"] == {"1": 2, "3": 6}  # 1, 10 %, 50 % (= 1) and all
+    assert all(mb > 10 for mb in res["read_peak_mb_by_sequences"].values())
