@@ -58,7 +58,8 @@ def main(scans: int = 60, repeat: int = 3) -> dict:
     seeds = np.random.SeedSequence(cfg.seed).spawn(scans)
     tmp = Path(tempfile.mkdtemp())
     jobs = [SequenceJob(f"s{i}", group, s, tmp / f"s{i}.mcap",
-                        SequenceInfo(f"s{i}", FORMAT_VERSION, "ab", GENERATOR_NAME, "paper", i, "-", group.sensor.model),
+                        SequenceInfo(f"s{i}", FORMAT_VERSION, "ab", GENERATOR_NAME, "paper", i, "-",
+                                     group.sensor.model),
                         dump_yaml(cfg)) for i, s in enumerate(seeds)]
     new = (raycast.EmbreeMesh.__init__, raycast.EmbreeMesh.cast, type(raycast._EMBREE)())
     old = (_old_init, _old_cast, type(raycast._EMBREE)())

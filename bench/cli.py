@@ -192,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--dataset", type=Path, default=None,
                     help="read this dataset (perf io); default: generate a temporary one")
     pf.add_argument("--scans", type=int, default=None, help="how many scans to time")
-    pf.add_argument("--repeat", type=int, default=3, help="timed repetitions (interleaved; min / median / max reported)")
+    pf.add_argument("--repeat", type=int, default=3,
+                    help="timed repetitions (interleaved; min / median / max reported)")
     pf.add_argument("--json", type=Path, default=None, help="also write the figures to this file")
     pf.add_argument("--subrays", type=int, default=0,
                     help="perf generate: a 2 mrad beam footprint of this many sub-rays (0 = off)")

@@ -1,9 +1,10 @@
-"""Write a dataset folder so that a crash loses at most the sequence in flight.
+"""Write a dataset folder so that a crash loses at most the sequences in flight.
 
 Each finished sequence file is renamed into ``sequences/`` and then recorded, with its sha256, in
-the journal ``.skyscan-journal.jsonl`` (flushed line by line, fsynced at most once a second). The manifest ``dataset.yaml`` is
-written last, after every sequence file has been flushed to disk, so a folder without it is, by
-construction, incomplete (``validate`` says so). ``resume`` keeps the journalled sequences whose
+the journal ``.skyscan-journal.jsonl`` (flushed line by line, fsynced at most once a second, so a
+power cut can also lose the last second's records, which resume rewrites). The manifest
+``dataset.yaml`` is written last, after every sequence file has been flushed to disk, so a folder
+without it is, by construction, incomplete (``validate`` says so). ``resume`` keeps the journalled sequences whose
 checksums still verify and lets the caller write only the rest.
 
 Nothing is deleted that is not provably skyscan's (:mod:`.folder`): ``overwrite`` removes only the
