@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from skyscan.config import config_sha256, dump_yaml, to_dict
 from skyscan.errors import ConfigError, DatasetExistsError, LayoutError, OutputError, SkyscanError
@@ -121,6 +122,12 @@ def test_pools(group: GroupConfig) -> GroupConfig:
     return dataclasses.replace(group, scene=scene)
 
 
+def one_blas_thread() -> None:
+    """Limit this process to one BLAS / OpenMP thread (a pool worker's initializer): with one
+    worker per core, nested thread pools only fight for the cores."""
+    threadpool_limits(1)
+
+
 def write_job(job: SequenceJob) -> SequenceRecord:
     """Generate and write one sequence (runs in a worker process)."""
     try:
@@ -138,6 +145,22 @@ def write_job(job: SequenceJob) -> SequenceRecord:
                           f"({e.strerror or e})") from None
     assert w.record is not None
     return w.record
+
+
+def write_jobs(jobs: list[SequenceJob]) -> list[SequenceRecord]:
+    """:func:`write_job` for a batch of sequences (one pool task: fewer round trips)."""
+    return [write_job(job) for job in jobs]
+
+
+def _batches(jobs: Iterator[SequenceJob], size: int) -> Iterator[list[SequenceJob]]:
+    batch: list[SequenceJob] = []
+    for job in jobs:
+        batch.append(job)
+        if len(batch) == size:
+            yield batch
+            batch = []
+    if batch:
+        yield batch
 
 
 def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode: str = "new",
@@ -195,30 +218,36 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
         on_progress(done, total)
     workers = workers or os.cpu_count() or 1
     if workers == 1 or total - done <= 1:
-        for job in jobs():
-            writer.add(write_job(job))
-            done += 1
-            if on_progress:
-                on_progress(done, total)
+        with threadpool_limits(1):  # the sequences are the parallelism; BLAS threads only contend
+            for job in jobs():
+                writer.add(write_job(job))
+                done += 1
+                if on_progress:
+                    on_progress(done, total)
     else:
-        pool_cm = executor.pool(workers) if executor is not None else ProcessPoolExecutor(workers)
+        pool_cm = executor.pool(workers) if executor is not None else \
+            ProcessPoolExecutor(workers, initializer=one_blas_thread)
+        # sequences go out in batches (at least 8 per worker, at most 16 sequences each), so
+        # that a dataset of many short sequences does not spend its time on round trips
+        size = max(1, min(16, (total - done) // (8 * workers)))
         with pool_cm as pool:
             pending = set()
-            queue = jobs()
-            for job in queue:  # keep a bounded number in flight, so an interrupt loses little
-                pending.add(pool.submit(write_job, job))
-                if len(pending) >= 4 * workers:
+            queue = _batches(jobs(), size)
+            for batch in queue:  # keep a bounded number in flight, so an interrupt loses little
+                pending.add(pool.submit(write_jobs, batch))
+                if len(pending) >= 2 * workers:
                     break
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for f in finished:
-                    writer.add(f.result())
-                    done += 1
-                    if on_progress:
-                        on_progress(done, total)
+                    for record in f.result():
+                        writer.add(record)
+                        done += 1
+                        if on_progress:
+                            on_progress(done, total)
                     nxt = next(queue, None)
                     if nxt is not None:
-                        pending.add(pool.submit(write_job, nxt))
+                        pending.add(pool.submit(write_jobs, nxt))
     return writer.finish(name=cfg.name, dataset_version=cfg.dataset_version, seed=cfg.seed,
                          preset=preset, config=to_dict(cfg), order=[s for s, _ in iter_plan(cfg)],
                          splits=split, licence=DATA_LICENCE, datasheet=datasheet(cfg))
