@@ -32,6 +32,7 @@ FROZEN: dict[tuple[str, int], str] = {
     ("quick", 2): "2242bb0df4aa7674df6f9c439de1ecfdad3ae2d3af2696d59e36a51d45ced87a",
     ("paper", 2): "3cb2c359a6e5264d927b28e458ea555baa3c54ca9a194c802e5eeee27fa61bcd",
     ("range", 2): "db52e4bddc88a0d0a51ec25c14009ae8a5f082b180f15b6239fbca06217411cc",
+    ("hard", 1): "5438d082efdb9448c8a83998437392141c7005e5229c940d4d3a7100016175e6",
     ("tracking", 1): "02d5bdadef8873b68fd1249407077dc7b5a02e3e91046f0e433a3d7e71ba9e7e",
 }
 
