@@ -1,8 +1,9 @@
 """``skyscan evaluate RUN_DIR``: score a run folder against its dataset's ground truth.
 
 Writes ``metrics.json`` (a ``meta`` block declaring the run, its inputs and versions, then one
-section per kind of metric: detection, segmentation, tracking, timing; each metric with its value,
-direction and unit) and per-sequence detail tables under ``tables/`` (CSV, through pandas).
+section per kind of metric: detection, segmentation, tracking, timing, and the ground-truth-free
+outputs (detections per frame, track lengths), each metric with its value, direction and unit; on
+an unlabelled dataset only timing and outputs) and per-sequence detail tables under ``tables/`` (CSV, through pandas).
 
 The harness only gathers arrays (:mod:`.records`) and hands them to the sections
 (:mod:`.sections`), which call :mod:`skyscan.metrics`; the numbers are computed there. Sections are
@@ -30,7 +31,7 @@ from ..methods.samples import label_clusters
 from .records import EvalInputs, SequenceTruth
 from .plain import plain
 from .run import TIMINGS_FILE, dataset_sha256, load_run
-from .sections import SECTIONS
+from .sections import NEEDS_GROUND_TRUTH, SECTIONS
 
 METRICS_FILE = "metrics.json"
 TABLES_DIR = "tables"
@@ -137,6 +138,9 @@ def evaluate_run(run_dir: Path, dataset: Path | None = None) -> dict:
     write_text(tables_dir / "samples.csv", samples.to_csv(index=False))
     extras = {}
     for name, module, fn in SECTIONS:
+        if name in NEEDS_GROUND_TRUTH and not ds.manifest.labelled:
+            doc[name] = {"available": False, "reason": f"{ds.root} is unlabelled (no ground truth)"}
+            continue
         if not _available(module):
             doc[name] = {"available": False, "reason": f"{module} is not installed"}
             continue

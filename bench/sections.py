@@ -177,10 +177,31 @@ def segmentation_section(inputs: EvalInputs) -> SectionResult | None:
                          {"per_class": res["per_class"], "per_range": res["per_range"]})
 
 
+def outputs_section(inputs: EvalInputs) -> SectionResult | None:
+    """What the method put out, needing no ground truth (skyscan.metrics.outputs): the one section
+    besides timing that a run on an unlabelled recording can report."""
+    from ..metrics import outputs
+
+    samples = inputs.samples
+    scores = []
+    for seq in inputs.sequences:
+        part = samples[samples["sequence"] == seq.sequence_id]
+        by_frame = dict(tuple(part.groupby("frame")))
+        scores += [by_frame[i]["score"].to_numpy(np.float64) if i in by_frame else np.zeros(0)
+                   for i in range(len(seq.timestamps_ns))]
+    values = outputs.output_summary(scores, [[t["track_id"] for t in s.tracks] for s in inputs.sequences],
+                                    [s.timestamps_ns for s in inputs.sequences])
+    return SectionResult({k: metric(v, *outputs.OUTPUT_METRICS[k][:2]) for k, v in values.items()}, {}, {})
+
+
 #: (section name, metrics module it needs, function). Sections run in this order.
 SECTIONS: list[tuple[str, str, Callable[[EvalInputs], SectionResult | None]]] = [
     ("detection", "skyscan.metrics.detection", detection_section),
     ("segmentation", "skyscan.metrics.segmentation", segmentation_section),
     ("tracking", "skyscan.metrics.tracking", tracking_section),
     ("timing", "skyscan.metrics.timing", timing_section),
+    ("outputs", "skyscan.metrics.outputs", outputs_section),
 ]
+
+#: Sections that compare against ground truth: unavailable on an unlabelled dataset.
+NEEDS_GROUND_TRUTH = ("detection", "segmentation", "tracking")
