@@ -19,7 +19,7 @@ import torch
 from torch import nn
 
 from .samples import ClusterBatch
-from .voxnet import ClassifierError, _check_xy, deterministic_torch
+from .voxnet import ClassifierError, _check_xy, balanced_epoch, deterministic_torch, torch_threads
 
 
 def point_sets(batch: ClusterBatch, points: int = 128, seed: int = 0) -> np.ndarray:
@@ -103,15 +103,10 @@ class PointNetClassifier:
             opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
             sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(1, self.epochs))
             xt, yt = torch.from_numpy(X), torch.from_numpy(y)
-            pos, neg = np.flatnonzero(y == 1), np.flatnonzero(y == 0)
             net.train()
             self.loss_history_ = []
             for _ in range(self.epochs):
-                use = neg
-                if self.negatives_per_positive > 0:
-                    use = rng.choice(neg, min(len(neg), int(round(self.negatives_per_positive * len(pos)))),
-                                     replace=False)
-                idx = rng.permutation(np.concatenate([pos, use]))
+                idx = balanced_epoch(y, self.negatives_per_positive, rng)
                 total = 0.0
                 for b in range(0, len(idx) - 1, self.batch_size):  # batch norm needs 2+ samples
                     sel = torch.from_numpy(idx[b:b + self.batch_size])
@@ -134,12 +129,7 @@ class PointNetClassifier:
         X = np.asarray(X, np.float32)
         if len(X) == 0:
             return np.zeros((0, 2), np.float32)
-        old = torch.get_num_threads()
-        torch.set_num_threads(self.threads)
-        try:
-            with torch.inference_mode():
-                out = [torch.softmax(self.net_(torch.from_numpy(X[i:i + batch_size])), 1)
-                       for i in range(0, len(X), batch_size)]
-        finally:
-            torch.set_num_threads(old)
+        with torch_threads(self.threads), torch.inference_mode():
+            out = [torch.softmax(self.net_(torch.from_numpy(X[i:i + batch_size])), 1)
+                   for i in range(0, len(X), batch_size)]
         return torch.cat(out).numpy().astype(np.float32)

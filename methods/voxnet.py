@@ -70,6 +70,28 @@ def deterministic_torch(seed: int, threads: int) -> Iterator[torch.Generator]:
             torch.set_num_threads(old_threads)
 
 
+@contextmanager
+def torch_threads(threads: int) -> Iterator[None]:
+    """torch's intra-op thread count set to ``threads`` inside, restored after (inference)."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(old)
+
+
+def balanced_epoch(y: np.ndarray, negatives_per_positive: float, rng: np.random.Generator) -> np.ndarray:
+    """One epoch's sample order: every positive, plus ``negatives_per_positive`` times as many
+    negatives drawn afresh without replacement (all of them when it is 0 or there is no positive),
+    shuffled."""
+    pos, neg = np.flatnonzero(y == 1), np.flatnonzero(y == 0)
+    if negatives_per_positive > 0 and len(pos):
+        k = min(len(neg), int(round(negatives_per_positive * len(pos))))
+        neg = rng.choice(neg, k, replace=False)
+    return rng.permutation(np.concatenate([pos, neg]))
+
+
 def augment(batch: torch.Tensor, gen: torch.Generator, max_shift: int) -> torch.Tensor:
     """Per sample: a quarter-turn rotation about z (grid axes x, y) and a shift in x, y, z."""
     out = torch.empty_like(batch)
@@ -120,13 +142,6 @@ class VoxNetClassifier:
         return {k: getattr(self, k) for k in ("epochs", "batch_size", "lr", "optimizer", "weight_decay",
                                               "negatives_per_positive", "max_shift", "seed", "threads")}
 
-    def _epoch_indices(self, y: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        pos, neg = np.flatnonzero(y == 1), np.flatnonzero(y == 0)
-        if self.negatives_per_positive > 0 and len(pos):
-            k = min(len(neg), int(round(self.negatives_per_positive * len(pos))))
-            neg = rng.choice(neg, k, replace=False)
-        return rng.permutation(np.concatenate([pos, neg]))
-
     def fit(self, X: np.ndarray, y: np.ndarray) -> "VoxNetClassifier":
         """Train on grids ``X`` float32 (M, N, N, N) and labels ``y`` (M,) in {0, 1}."""
         X, y = _check_xy(X, y)
@@ -144,7 +159,7 @@ class VoxNetClassifier:
             net.train()
             self.loss_history_ = []
             for _ in range(self.epochs):
-                idx = self._epoch_indices(y, rng)
+                idx = balanced_epoch(y, self.negatives_per_positive, rng)
                 total = 0.0
                 for b in range(0, len(idx), self.batch_size):
                     sel = torch.from_numpy(idx[b:b + self.batch_size])
@@ -170,14 +185,9 @@ class VoxNetClassifier:
             return np.zeros((0, 2), np.float32)
         if X.ndim != 4 or X.shape[1:] != (self.size_,) * 3:
             raise ClassifierError(f"grids must be (M, {self.size_}, {self.size_}, {self.size_}), got {X.shape}")
-        old = torch.get_num_threads()
-        torch.set_num_threads(self.threads)
-        try:
-            with torch.inference_mode():
-                out = [torch.softmax(self.net_(torch.from_numpy(X[i:i + batch_size]).unsqueeze(1)), 1)
-                       for i in range(0, len(X), batch_size)]
-        finally:
-            torch.set_num_threads(old)
+        with torch_threads(self.threads), torch.inference_mode():
+            out = [torch.softmax(self.net_(torch.from_numpy(X[i:i + batch_size]).unsqueeze(1)), 1)
+                   for i in range(0, len(X), batch_size)]
         return torch.cat(out).numpy().astype(np.float32)
 
     def save(self, path: Path, extra: dict | None = None) -> None:
