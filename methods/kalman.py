@@ -89,8 +89,23 @@ def update(state: Gaussian, z: np.ndarray, R: np.ndarray) -> tuple[Gaussian, Inn
     return Gaussian(state.x + K @ inn.y, 0.5 * (P + P.T)), inn
 
 
+class PositionMeasured:
+    """The measurement side shared by single-Gaussian filters whose state starts with position (3)
+    and velocity (3): a linear position measurement (:func:`update`, :func:`innovation`)."""
+
+    def update(self, state: Gaussian, z: np.ndarray, R: np.ndarray) -> tuple[Gaussian, Innovation]:
+        return update(state, z, R)
+
+    def innovation(self, state: Gaussian, z: np.ndarray, R: np.ndarray) -> Innovation:
+        return innovation(state, z, R)
+
+    def kinematics(self, state: Gaussian) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position (3,), velocity (3,) and their covariance (6, 6)."""
+        return state.x[:3].copy(), state.x[3:6].copy(), state.P[:6, :6].copy()
+
+
 @dataclass(frozen=True)
-class NCVFilter:
+class NCVFilter(PositionMeasured):
     """The nearly-constant-velocity Kalman filter.
 
     Parameters
@@ -113,13 +128,3 @@ class NCVFilter:
 
     def predict(self, state: Gaussian, dt: float) -> Gaussian:
         return predict(state, ncv_transition(dt), ncv_process_noise(dt, self.accel_psd))
-
-    def update(self, state: Gaussian, z: np.ndarray, R: np.ndarray) -> tuple[Gaussian, Innovation]:
-        return update(state, z, R)
-
-    def innovation(self, state: Gaussian, z: np.ndarray, R: np.ndarray) -> Innovation:
-        return innovation(state, z, R)
-
-    def kinematics(self, state: Gaussian) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Position (3,), velocity (3,) and their covariance (6, 6)."""
-        return state.x[:3].copy(), state.x[3:6].copy(), state.P[:6, :6].copy()

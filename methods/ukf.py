@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kalman import Gaussian, Innovation, innovation, ncv_process_noise, update
+from .kalman import Gaussian, PositionMeasured, ncv_process_noise
 
 #: Below this turn rate (rad/s) the coordinated turn is integrated as a straight line.
 STRAIGHT_OMEGA = 1e-6
@@ -73,7 +73,7 @@ def ct_process_noise(dt: float, accel_psd: float, turn_psd: float) -> np.ndarray
 
 
 @dataclass(frozen=True)
-class UKFCoordinatedTurn:
+class UKFCoordinatedTurn(PositionMeasured):
     """Unscented Kalman filter, coordinated-turn model.
 
     Parameters
@@ -109,12 +109,3 @@ class UKFCoordinatedTurn:
         wm, wc, lam = merwe_weights(len(state.x), self.alpha, self.beta, self.kappa)
         moved = np.array([coordinated_turn(s, dt) for s in sigma_points(state, lam)])
         return unscented_transform(moved, wm, wc, ct_process_noise(dt, self.accel_psd, self.turn_psd))
-
-    def update(self, state: Gaussian, z: np.ndarray, R: np.ndarray) -> tuple[Gaussian, Innovation]:
-        return update(state, z, R)
-
-    def innovation(self, state: Gaussian, z: np.ndarray, R: np.ndarray) -> Innovation:
-        return innovation(state, z, R)
-
-    def kinematics(self, state: Gaussian) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return state.x[:3].copy(), state.x[3:6].copy(), state.P[:6, :6].copy()
