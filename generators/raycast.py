@@ -188,28 +188,43 @@ class SweepGeometry:
             return idx
         return (idx[:, None] * self.fan + np.arange(self.fan)[None, :]).ravel()
 
-    def cone(self, centre: np.ndarray, radius: float) -> np.ndarray:
+    def cone(self, centre: np.ndarray, radius: float, box: np.ndarray | None = None) -> np.ndarray:
         """Indices of the rays whose direction (or any of its sub-rays') lies within the cone that
         meets the sphere (``centre`` in the world, ``radius``), each once; found per laser from the
-        azimuth grid."""
+        azimuth grid.
+
+        ``box`` (8, 3), world corners of a box that holds the object, narrows the set to the rays
+        that can also meet the box: in the sensor frame the box lies within a band of heights and
+        a vertical cylinder about its centre, so within an elevation band and an azimuth wedge.
+        A ground object's sphere is centred on its base, so the box is much the tighter bound.
+        """
         rays = self.rays
+        el = rays.elevation_rad
         c = self.rotation.T @ (np.asarray(centre, float) - self.origin)
         dist = float(np.linalg.norm(c))
-        if dist <= radius * 1.001:
-            return np.arange(rays.steps * rays.lasers)
-        beta = np.arcsin(radius / dist) + self.spread_rad
-        theta = np.arcsin(c[2] / dist)
-        phi = np.arctan2(c[1], c[0])
-        el = rays.elevation_rad
-        lasers = np.flatnonzero(np.abs(el - theta) <= beta)
+        if dist <= radius * 1.001:  # the sensor is inside the sphere: every direction meets it
+            in_cone, dphi, phi = np.ones(len(el), bool), np.full(len(el), np.pi), np.zeros(len(el))
+        else:
+            beta = np.arcsin(radius / dist) + self.spread_rad
+            theta = np.arcsin(c[2] / dist)
+            in_cone = np.abs(el - theta) <= beta
+            # angle between a ray (e, a) and the axis (theta, phi) is <= beta iff
+            # cos(a - phi) >= (cos beta - sin e sin theta) / (cos e cos theta)
+            denom = np.maximum(np.cos(el) * np.cos(theta), 1e-12)
+            cos_dphi = (np.cos(beta) - np.sin(el) * np.sin(theta)) / denom
+            dphi = np.arccos(np.clip(cos_dphi, -1.0, 1.0))
+            phi = np.full(len(el), np.arctan2(c[1], c[0]))
+        if box is not None:
+            band, wedge, box_phi = self._box_bounds(box)
+            in_cone &= band
+            # the narrower of the two azimuth ranges, each about its own centre
+            narrower = wedge < dphi
+            phi = np.where(narrower, box_phi, phi)
+            dphi = np.where(narrower, wedge, dphi)
+        lasers = np.flatnonzero(in_cone)
         if not len(lasers):
             return np.zeros(0, np.int64)
-        e = el[lasers]
-        # angle between a ray (e, a) and the axis (theta, phi) is <= beta iff
-        # cos(a - phi) >= (cos beta - sin e sin theta) / (cos e cos theta)
-        denom = np.maximum(np.cos(e) * np.cos(theta), 1e-12)
-        cos_dphi = (np.cos(beta) - np.sin(e) * np.sin(theta)) / denom
-        dphi = np.arccos(np.clip(cos_dphi, -1.0, 1.0))
+        phi, dphi = phi[lasers], dphi[lasers]
         step = rays.azimuth_step_rad
         # the head azimuth a_k = start - k * step; laser l points at a_k + offset_l
         centre_k = np.mod(rays.azimuth_start_rad + rays.azimuth_offset_rad[lasers] - phi, 2 * np.pi) / step
@@ -230,6 +245,28 @@ class SweepGeometry:
             idx = np.concatenate([idx, (np.arange(S)[:, None] * L + lasers[full][None, :]).ravel()])
         return idx
 
+    def _box_bounds(self, box: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """For a box (8 world corners): which lasers' elevations (L,) bool can meet it, the
+        half-width (L,) rad of the azimuth wedge it spans at each laser (pi: all of it), and the
+        wedge's centre azimuth (rad); sub-ray spread and float32 rounding included."""
+        c = (np.asarray(box, float) - self.origin) @ self.rotation  # sensor frame
+        lo, hi = c.min(axis=0), c.max(axis=0)
+        mid = 0.5 * (lo[:2] + hi[:2])
+        r_xy = float(np.sqrt(((c[:, :2] - mid) ** 2).sum(axis=1).max()))
+        rho = float(np.hypot(mid[0], mid[1]))
+        near, far = max(rho - r_xy, 0.0), rho + r_xy
+        # elevation atan2(z, horizontal distance) over z in [lo, hi] and distance in [near, far]
+        top = np.arctan2(hi[2], near if hi[2] > 0 else far)
+        bottom = np.arctan2(lo[2], near if lo[2] < 0 else far)
+        el = self.rays.elevation_rad
+        slack = self.spread_rad + 1e-5
+        band = (el >= bottom - slack) & (el <= top + slack)
+        if rho <= r_xy * 1.001:
+            return band, np.full(len(el), np.pi), 0.0
+        # a sub-ray off its ray by the spread turns by up to spread / cos(elevation) in azimuth
+        widen = self.spread_rad / np.maximum(np.cos(np.abs(el) + self.spread_rad), 1e-3)
+        return band, np.arcsin(r_xy / rho) + widen + 1e-5, float(np.arctan2(mid[1], mid[0]))
+
 
 _SWEEPS: dict = {}
 
@@ -238,7 +275,7 @@ def cast_static(hits: Hits, obj: SceneObject, sweep: SweepGeometry, max_t: float
     """Cast the rays that can reach a non-moving object into its local frame."""
     R, c = obj.pose([0.0])
     R, c = R[0], c[0]
-    idx = sweep.sub_indices(sweep.cone(c, obj.radius))
+    idx = sweep.sub_indices(sweep.cone(c, obj.radius, obj.world_corners()))
     if not len(idx):
         return
     # into the local frame: x_local = R^T (x - c) / scale; the ray parameter t is unchanged

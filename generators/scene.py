@@ -103,6 +103,11 @@ class SceneObject:
         pts = pts.reshape(-1, 3)
         return np.stack([pts.min(axis=0), pts.max(axis=0)])
 
+    def world_corners(self, t: float = 0.0) -> np.ndarray:
+        """(8, 3) world corners at time t of the box that holds the mesh (its local bounds)."""
+        R, c = self.pose([t])
+        return _corners(self.scale * self.mesh.bounds) @ R[0].T + c[0]
+
     @property
     def radius(self) -> float:
         """Radius of the bounding sphere about the local origin."""
