@@ -6,12 +6,11 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-from mcap.writer import CompressionType, Writer
-
 from ..frame import Frame, SequenceInfo
 from ..version import FORMAT_VERSION
 from . import codec
-from .atomic import commit, sha256_file, temp_path
+from .atomic import commit, temp_path
+from .lean_writer import LeanWriter
 from .manifest import SequenceRecord
 from .topics import (
     BOXES_TOPIC,
@@ -68,10 +67,9 @@ class SequenceWriter:
     def __enter__(self) -> "SequenceWriter":
         self._tmp = temp_path(self.path)
         self._file = open(self._tmp, "wb")
-        # chunk CRCs (the default) and the data section's CRC, so the metadata record has one too
-        self._mcap = Writer(self._file, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD,
-                            enable_data_crcs=True)
-        self._mcap.start(profile="", library=f"skyscan {self.info.skyscan_version}")
+        # zstd chunks with CRCs and the data section's CRC (so the metadata record has one too):
+        # the bytes of mcap.writer.Writer(..., enable_data_crcs=True), written by the lean writer
+        self._mcap = LeanWriter(self._file, f"skyscan {self.info.skyscan_version}", CHUNK_SIZE)
         self._channels = {}
         for topic, cls in PROTO_SCHEMAS.items():
             sid = self._mcap.register_schema(cls.DESCRIPTOR.full_name, "protobuf",
@@ -113,7 +111,7 @@ class SequenceWriter:
                                       media_type="application/yaml", data=self.config_yaml.encode())
             self._mcap.finish()
             self._file.close()
-            digest = sha256_file(self._tmp)
+            digest = self._mcap.sha256
             commit(self._tmp, self.path, sync=False)  # see the class docstring: no fsync here
         except BaseException:  # a full disk while finishing: leave nothing behind
             self._discard()
