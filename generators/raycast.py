@@ -191,40 +191,45 @@ class SweepGeometry:
     def cone(self, centre: np.ndarray, radius: float, box: np.ndarray | None = None) -> np.ndarray:
         """Indices of the rays whose direction (or any of its sub-rays') lies within the cone that
         meets the sphere (``centre`` in the world, ``radius``), each once; found per laser from the
-        azimuth grid.
+        azimuth grid. ``box`` (8, 3) narrows them as in :meth:`cones`."""
+        boxes = None if box is None else np.asarray(box, float)[None]
+        return self.cones(np.asarray(centre, float)[None], np.array([float(radius)]), boxes)[0]
 
-        ``box`` (8, 3), world corners of a box that holds the object, narrows the set to the rays
-        that can also meet the box: in the sensor frame the box lies within a band of heights and
-        a vertical cylinder about its centre, so within an elevation band and an azimuth wedge.
-        A ground object's sphere is centred on its base, so the box is much the tighter bound.
+    def cones(self, centres: np.ndarray, radii: np.ndarray, boxes: np.ndarray | None = None) -> list[np.ndarray]:
+        """:meth:`cone` of several objects at once: centres (n, 3) and radii (n,) of spheres that
+        hold them, world frame; one index array per object.
+
+        ``boxes`` (n, 8, 3), world corners of boxes that hold the objects, narrow each set to the
+        rays that can also meet the box: in the sensor frame a box lies within a band of heights and
+        a vertical cylinder about its centre, so within an elevation band and an azimuth wedge. A
+        ground object's sphere is centred on its base, so its box is much the tighter bound.
         """
         rays = self.rays
         el = rays.elevation_rad
-        c = self.rotation.T @ (np.asarray(centre, float) - self.origin)
-        dist = float(np.linalg.norm(c))
-        if dist <= radius * 1.001:  # the sensor is inside the sphere: every direction meets it
-            in_cone, dphi, phi = np.ones(len(el), bool), np.full(len(el), np.pi), np.zeros(len(el))
-        else:
-            beta = np.arcsin(radius / dist) + self.spread_rad
-            theta = np.arcsin(c[2] / dist)
-            in_cone = np.abs(el - theta) <= beta
-            # angle between a ray (e, a) and the axis (theta, phi) is <= beta iff
-            # cos(a - phi) >= (cos beta - sin e sin theta) / (cos e cos theta)
-            denom = np.maximum(np.cos(el) * np.cos(theta), 1e-12)
-            cos_dphi = (np.cos(beta) - np.sin(el) * np.sin(theta)) / denom
-            dphi = np.arccos(np.clip(cos_dphi, -1.0, 1.0))
-            phi = np.full(len(el), np.arctan2(c[1], c[0]))
-        if box is not None:
-            band, wedge, box_phi = self._box_bounds(box)
+        c = (np.asarray(centres, float) - self.origin) @ self.rotation  # sensor frame
+        radii = np.asarray(radii, float)
+        dist = np.sqrt(np.einsum("nj,nj->n", c, c))
+        inside = dist <= radii * 1.001  # the sensor is inside the sphere: every direction meets it
+        safe = np.where(inside, 1.0, dist)
+        beta = np.arcsin(np.clip(radii / safe, 0.0, 1.0)) + self.spread_rad
+        theta = np.arcsin(np.clip(c[:, 2] / safe, -1.0, 1.0))
+        in_cone = np.abs(el[None, :] - theta[:, None]) <= beta[:, None]
+        # angle between a ray (e, a) and the axis (theta, phi) is <= beta iff
+        # cos(a - phi) >= (cos beta - sin e sin theta) / (cos e cos theta)
+        denom = np.maximum(np.cos(el)[None, :] * np.cos(theta)[:, None], 1e-12)
+        cos_dphi = (np.cos(beta)[:, None] - np.sin(el)[None, :] * np.sin(theta)[:, None]) / denom
+        dphi = np.arccos(np.clip(cos_dphi, -1.0, 1.0))
+        phi = np.broadcast_to(np.arctan2(c[:, 1], c[:, 0])[:, None], dphi.shape)
+        in_cone[inside], dphi[inside] = True, np.pi
+        if boxes is not None:
+            band, wedge, box_phi = self._box_bounds(np.asarray(boxes, float))
             in_cone &= band
             # the narrower of the two azimuth ranges, each about its own centre
             narrower = wedge < dphi
-            phi = np.where(narrower, box_phi, phi)
+            phi = np.where(narrower, box_phi[:, None], phi)
             dphi = np.where(narrower, wedge, dphi)
-        lasers = np.flatnonzero(in_cone)
-        if not len(lasers):
-            return np.zeros(0, np.int64)
-        phi, dphi = phi[lasers], dphi[lasers]
+        obj, lasers = np.nonzero(in_cone)  # object-major, lasers ascending
+        phi, dphi = phi[obj, lasers], dphi[obj, lasers]
         step = rays.azimuth_step_rad
         # the head azimuth a_k = start - k * step; laser l points at a_k + offset_l
         centre_k = np.mod(rays.azimuth_start_rad + rays.azimuth_offset_rad[lasers] - phi, 2 * np.pi) / step
@@ -237,57 +242,105 @@ class SweepGeometry:
         hw = half[~full, None]
         start = np.clip(np.ceil(kc - hw), 0, S).astype(np.int64).ravel()
         stop = np.clip(np.floor(kc + hw) + 1, 0, S).astype(np.int64).ravel()
-        laser = np.repeat(lasers[~full], 3)
         n = np.maximum(stop - start, 0)
         ks = np.repeat(start - np.cumsum(n) + n, n) + np.arange(n.sum())
-        idx = ks * L + np.repeat(laser, n)
-        if full.any():
-            idx = np.concatenate([idx, (np.arange(S)[:, None] * L + lasers[full][None, :]).ravel()])
-        return idx
+        part = ks * L + np.repeat(np.repeat(lasers[~full], 3), n)
+        part_at = np.searchsorted(np.repeat(np.repeat(obj[~full], 3), n), np.arange(len(radii) + 1))
+        full_lasers, full_obj = lasers[full], obj[full]
+        full_at = np.searchsorted(full_obj, np.arange(len(radii) + 1))
+        out = []
+        for i in range(len(radii)):
+            idx = part[part_at[i]:part_at[i + 1]]
+            if full_at[i + 1] > full_at[i]:
+                every = np.arange(S)[:, None] * L + full_lasers[full_at[i]:full_at[i + 1]][None, :]
+                idx = np.concatenate([idx, every.ravel()])
+            out.append(idx)
+        return out
 
-    def _box_bounds(self, box: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """For a box (8 world corners): which lasers' elevations (L,) bool can meet it, the
-        half-width (L,) rad of the azimuth wedge it spans at each laser (pi: all of it), and the
-        wedge's centre azimuth (rad); sub-ray spread and float32 rounding included."""
-        c = (np.asarray(box, float) - self.origin) @ self.rotation  # sensor frame
-        lo, hi = c.min(axis=0), c.max(axis=0)
-        mid = 0.5 * (lo[:2] + hi[:2])
-        r_xy = float(np.sqrt(((c[:, :2] - mid) ** 2).sum(axis=1).max()))
-        rho = float(np.hypot(mid[0], mid[1]))
-        near, far = max(rho - r_xy, 0.0), rho + r_xy
+    def _box_bounds(self, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For boxes (n, 8 world corners): which lasers' elevations (n, L) bool can meet each, the
+        half-width (n, L) rad of the azimuth wedge it spans at each laser (pi: all of it), and the
+        wedge's centre azimuth (n,) rad; sub-ray spread and float32 rounding included."""
+        c = (boxes - self.origin) @ self.rotation  # sensor frame
+        lo, hi = c.min(axis=1), c.max(axis=1)
+        mid = 0.5 * (lo[:, :2] + hi[:, :2])
+        r_xy = np.sqrt(((c[:, :, :2] - mid[:, None, :]) ** 2).sum(axis=2).max(axis=1))
+        rho = np.hypot(mid[:, 0], mid[:, 1])
+        near, far = np.maximum(rho - r_xy, 0.0), rho + r_xy
         # elevation atan2(z, horizontal distance) over z in [lo, hi] and distance in [near, far]
-        top = np.arctan2(hi[2], near if hi[2] > 0 else far)
-        bottom = np.arctan2(lo[2], near if lo[2] < 0 else far)
+        top = np.arctan2(hi[:, 2], np.where(hi[:, 2] > 0, near, far))
+        bottom = np.arctan2(lo[:, 2], np.where(lo[:, 2] < 0, near, far))
         el = self.rays.elevation_rad
         slack = self.spread_rad + 1e-5
-        band = (el >= bottom - slack) & (el <= top + slack)
-        if rho <= r_xy * 1.001:
-            return band, np.full(len(el), np.pi), 0.0
+        band = (el[None, :] >= bottom[:, None] - slack) & (el[None, :] <= top[:, None] + slack)
+        over = rho <= r_xy * 1.001  # the box spans the sensor's vertical axis: every azimuth
         # a sub-ray off its ray by the spread turns by up to spread / cos(elevation) in azimuth
         widen = self.spread_rad / np.maximum(np.cos(np.abs(el) + self.spread_rad), 1e-3)
-        return band, np.arcsin(r_xy / rho) + widen + 1e-5, float(np.arctan2(mid[1], mid[0]))
+        wedge = np.arcsin(np.clip(r_xy / np.where(over, 1.0, rho), 0.0, 1.0))[:, None] + widen[None, :] + 1e-5
+        wedge[over] = np.pi
+        return band, wedge, np.arctan2(mid[:, 1], mid[:, 0])
 
 
 _SWEEPS: dict = {}
 
 
+@dataclass(frozen=True, eq=False)
+class StaticHits:
+    """The hits of one non-moving object: the same in every sweep of a sequence, so cast once.
+
+    Attributes
+    ----------
+    ray : int64 (H,)
+        Indices into the sweep's cast directions.
+    t, cos_incidence, reflectivity : float32 (H,)
+    track_id, class_id : int
+    """
+
+    ray: np.ndarray
+    t: np.ndarray
+    cos_incidence: np.ndarray
+    reflectivity: np.ndarray
+    track_id: int
+    class_id: int
+
+    def apply(self, hits: Hits) -> None:
+        """Keep these hits where they are nearer than what ``hits`` has."""
+        if len(self.ray):
+            hits.update(self.ray, self.t, self.cos_incidence, self.reflectivity, self.track_id, self.class_id)
+
+
+def cast_statics(objects: list[SceneObject], sweep: SweepGeometry, max_t: float) -> list[StaticHits]:
+    """Cast the rays that can reach each non-moving object into its local frame (one
+    :class:`StaticHits` per object, in order)."""
+    if not objects:
+        return []
+    poses = [o.pose([0.0]) for o in objects]
+    centres = np.array([c[0] for _, c in poses])
+    boxes = np.stack([o.world_corners() for o in objects])
+    cones = sweep.cones(centres, np.array([o.radius for o in objects]), boxes)
+    out = []
+    for obj, (R, c), idx in zip(objects, poses, cones):
+        R, c = R[0], c[0]
+        idx = sweep.sub_indices(idx)
+        if not len(idx):
+            out.append(StaticHits(idx, np.zeros(0, np.float32), np.zeros(0, np.float32),
+                                  np.zeros(0, np.float32), obj.track_id, obj.class_id))
+            continue
+        # into the local frame: x_local = R^T (x - c) / scale; the ray parameter t is unchanged
+        inv = 1.0 / obj.scale
+        d_local = np.take(sweep.cast_directions, idx, axis=0) @ (inv * R).astype(np.float32)  # rows: R^T d / s
+        o_local = np.empty_like(d_local)
+        o_local[:] = (inv * R.T @ (sweep.origin - c)).astype(np.float32)
+        em = embree_mesh(obj.mesh)
+        sub, t, face = em.cast(o_local, d_local, max_t)
+        cos = obj.scale * np.abs(np.einsum("ij,ij->i", em.normals[face], d_local[sub]))
+        out.append(StaticHits(idx[sub], t, cos, em.reflectivity[face], obj.track_id, obj.class_id))
+    return out
+
+
 def cast_static(hits: Hits, obj: SceneObject, sweep: SweepGeometry, max_t: float) -> None:
     """Cast the rays that can reach a non-moving object into its local frame."""
-    R, c = obj.pose([0.0])
-    R, c = R[0], c[0]
-    idx = sweep.sub_indices(sweep.cone(c, obj.radius, obj.world_corners()))
-    if not len(idx):
-        return
-    # into the local frame: x_local = R^T (x - c) / scale; the ray parameter t is unchanged
-    inv = 1.0 / obj.scale
-    d_local = np.take(sweep.cast_directions, idx, axis=0) @ (inv * R).astype(np.float32)  # rows: R^T d / s
-    o_local = np.empty_like(d_local)
-    o_local[:] = (inv * R.T @ (sweep.origin - c)).astype(np.float32)
-    em = embree_mesh(obj.mesh)
-    sub, t, face = em.cast(o_local, d_local, max_t)
-    if len(sub):
-        cos = obj.scale * np.abs(np.einsum("ij,ij->i", em.normals[face], d_local[sub]))
-        hits.update(idx[sub], t, cos, em.reflectivity[face], obj.track_id, obj.class_id)
+    cast_statics([obj], sweep, max_t)[0].apply(hits)
 
 
 def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s: np.ndarray,

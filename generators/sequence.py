@@ -3,7 +3,8 @@
 The steps of :func:`generate_frames`, per sweep:
 
 1. cast the rays (or, with a beam footprint, their sub-rays) that can reach each static object
-   (and the ground) in the object's frame;
+   in the object's frame (once per sequence: the rays and the object are the same every sweep),
+   and the ground;
 2. cast each moving object at the rays' own firing times, in its frame at that instant;
 3. turn the nearest hits into returns (with a footprint: merge each beam's sub-ray hits into
    echoes, keep the strongest, and the last in dual-return mode): range noise, dropout, range
@@ -23,7 +24,7 @@ from skyscan.frame import Frame, ObjectLabel, Points
 from skyscan.rotations import quat_from_matrix, quat_mul, yaw_quat
 
 from .config import GroupConfig
-from .raycast import Hits, SweepGeometry, cast_ground, cast_moving, cast_static
+from .raycast import Hits, SweepGeometry, cast_ground, cast_moving, cast_statics
 from .returns import Echoes, footprint_echoes, returns
 from .scenarios import build_objects
 from .scene import SceneObject
@@ -109,13 +110,14 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
     bias = rng.normal(0.0, sensor.noise.per_laser_bias_sigma_m, rays.lasers)
     step_offsets_s = rays.t_offset_ns[:: rays.lasers] * 1e-9
     cast_limit = max_r + 5 * sensor.noise.range_sigma_m + 1.0
+    static_hits = cast_statics(still, sweep, cast_limit)  # the same rays and objects every sweep
     for i in range(group.frames):
         t0 = i * period_s
         hits = Hits.empty(len(sweep.cast_directions))
         if group.scene.ground:
             cast_ground(hits, sweep, cast_limit)
-        for o in still:
-            cast_static(hits, o, sweep, cast_limit)
+        for h in static_hits:
+            h.apply(hits)
         for o in movers:
             cast_moving(hits, o, sweep, t0 + step_offsets_s, cast_limit)
         if sweep.fan == 1:

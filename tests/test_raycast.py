@@ -19,8 +19,8 @@ from skyscan.generators.trajectories import static
 from scenes import group
 
 
-def _all_rays(self, centre, radius, box=None):
-    return np.arange(self.rays.steps * self.rays.lasers)
+def _all_rays(self, centres, radii, boxes=None):
+    return [np.arange(self.rays.steps * self.rays.lasers) for _ in radii]
 
 
 def _frames(group_cfg, seed):
@@ -33,7 +33,7 @@ def test_cone_selection_equals_casting_every_ray(monkeypatch):
     tilted, _ = resolve("canopy-pass")  # a tilted mount, and a moving drone in a tree
     cases = [(g, s) for s in range(4)] + [(dataclasses.replace(tilted.groups[0], frames=3), 0)]
     fast = [_frames(gc, s) for gc, s in cases]
-    monkeypatch.setattr(raycast.SweepGeometry, "cone", _all_rays)
+    monkeypatch.setattr(raycast.SweepGeometry, "cones", _all_rays)
     slow = [_frames(gc, s) for gc, s in cases]
     n_points = 0
     for a, b in zip(fast, slow, strict=True):
