@@ -124,9 +124,12 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper", subr
                             SequenceInfo(f"s{i:05d}", FORMAT_VERSION, "perf", GENERATOR_NAME, preset, i, "-",
                                          group.sensor.model), config_yaml)
                 for i, seed in enumerate(seeds)]
-        write_job(jobs[0])  # warm the per-sensor caches (ray directions, mesh templates, pools)
+        write_job(dataclasses.replace(jobs[0], path=Path(tmp) / "warm.mcap"))  # per-sensor caches, pools
         for r in range(repeat):
+            # each repetition writes new files, as a dataset is written (replacing a file costs more)
+            (Path(tmp) / f"r{r}").mkdir()
             for k, (job, seed) in enumerate(zip(jobs, seeds)):
+                job = dataclasses.replace(job, path=Path(tmp) / f"r{r}" / job.path.name)
                 scene = bare_scene(seed)
                 sides = {}
                 for side in (("gen", "bare") if (k + r) % 2 == 0 else ("bare", "gen")):
@@ -140,7 +143,7 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper", subr
                 bare_wall.append(sides["bare"][0])
                 bare_cpu.append(sides["bare"][1])
                 ratios.append(sides["bare"][0] / sides["gen"][0])
-        mb = sum(j.path.stat().st_size for j in jobs) / 1e6
+        mb = sum((Path(tmp) / "r0" / j.path.name).stat().st_size for j in jobs) / 1e6
     ms = lambda v: {k: 1e3 * x for k, x in _stats(v).items()}  # noqa: E731
     return {
         "preset": preset, "scans": scans, "repeat": repeat, "rays_per_scan": len(dirs), "subrays": subrays,

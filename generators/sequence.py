@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterator
+from functools import lru_cache
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -23,7 +24,7 @@ from scipy.spatial.transform import Rotation
 from skyscan.frame import Frame, ObjectLabel, Points
 from skyscan.rotations import quat_from_matrix, quat_mul, yaw_quat
 
-from .config import GroupConfig
+from .config import GroupConfig, MountConfig
 from .raycast import Hits, SweepGeometry, cast_ground, cast_moving, cast_statics
 from .returns import Echoes, footprint_echoes, returns
 from .scenarios import build_objects
@@ -36,7 +37,11 @@ EPOCH_NS = 1_700_000_000_000_000_000
 
 def mount_pose(group: GroupConfig) -> np.ndarray:
     """4x4 world <- sensor transform of the group's mount."""
-    m = group.sensor.mount
+    return _mount_pose(group.sensor.mount).copy()
+
+
+@lru_cache(maxsize=64)
+def _mount_pose(m: MountConfig) -> np.ndarray:
     pose = np.eye(4)
     # pitch > 0 lifts the forward axis: a rotation of -pitch about +y
     pose[:3, :3] = Rotation.from_euler("ZYX", [m.yaw_deg, -m.pitch_deg, m.roll_deg], degrees=True).as_matrix()
@@ -68,7 +73,7 @@ def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep
             continue
         lo, hi = np.searchsorted(inst_sorted, [o.track_id, o.track_id + 1])
         n = int(hi - lo)
-        t_ns = int(np.median(points.t_offset_ns[order[lo:hi]])) if n else sweep_ns // 2
+        t_ns = _median_ns(points.t_offset_ns[order[lo:hi]]) if n else sweep_ns // 2
         centre, size, yaw, vel = o.box(t0_s + t_ns * 1e-9)
         q = quat_mul(q_inv, yaw_quat(yaw))
         labels.append(ObjectLabel(
@@ -78,6 +83,17 @@ def label_objects(objects: list[SceneObject], points: Points, t0_s: float, sweep
             velocity=tuple(float(v) for v in R_s.T @ vel), t_offset_ns=t_ns, num_points=n,
             visible=n > 0))
     return tuple(labels)
+
+
+def _median_ns(t: np.ndarray) -> int:
+    """``int(np.median(t))`` of integer times, without np.median's overhead: the points come in
+    firing order, so ``t`` is usually sorted already (checked; sorted here if not)."""
+    if len(t) > 1 and not (t[1:] >= t[:-1]).all():
+        t = np.sort(t)
+    m = len(t) // 2
+    if len(t) % 2:
+        return int(t[m])
+    return int((float(t[m - 1]) + float(t[m])) / 2)
 
 
 def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,

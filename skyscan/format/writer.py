@@ -25,6 +25,8 @@ from .topics import (
     file_descriptor_set,
 )
 
+_LABELS_SCHEMA = json.dumps(OBJECT_LABELS_JSONSCHEMA).encode()
+
 #: zstd chunks of about 4 MiB: a few frames each, so reading streams a chunk at a time.
 CHUNK_SIZE = 4 * 1024 * 1024
 
@@ -75,8 +77,7 @@ class SequenceWriter:
             sid = self._mcap.register_schema(cls.DESCRIPTOR.full_name, "protobuf",
                                              file_descriptor_set(cls))
             self._channels[topic] = self._mcap.register_channel(topic, "protobuf", sid)
-        sid = self._mcap.register_schema(OBJECT_LABELS_SCHEMA, "jsonschema",
-                                         json.dumps(OBJECT_LABELS_JSONSCHEMA).encode())
+        sid = self._mcap.register_schema(OBJECT_LABELS_SCHEMA, "jsonschema", _LABELS_SCHEMA)
         self._channels[OBJECTS_TOPIC] = self._mcap.register_channel(OBJECTS_TOPIC, "json", sid)
         return self
 
