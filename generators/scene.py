@@ -136,9 +136,13 @@ class SceneObject:
         return R @ ((lo + hi) / 2) + c, hi - lo, yaw, vel
 
 
+#: Row (0 = low, 1 = high) of each corner's x, y, z in a (2, 3) bounds array, x slowest.
+_CORNER_ROWS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+
+
 def _corners(bounds: np.ndarray) -> np.ndarray:
-    lo, hi = bounds
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    """(8, 3) corners of (2, 3) bounds, x slowest, z fastest."""
+    return np.asarray(bounds, float)[_CORNER_ROWS, (0, 1, 2)]
 
 
 def boxes_overlap(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
