@@ -122,3 +122,16 @@ def test_perf_memory_reads_growing_parts_of_a_dataset(tmp_path: Path):
     res = perf_memory(dataset=src)
     assert res["read_frames_by_sequences"] == {"1": 2, "3": 6}  # 1, 10 %, 50 % (= 1) and all
     assert all(mb > 10 for mb in res["read_peak_mb_by_sequences"].values())
+
+
+def test_a_labels_median_firing_time_is_numpys_median():
+    # the label's instant: int(np.median(t)) of its points' firing times, sorted (firing order) or not
+    from skyscan.generators.sequence import _median_ns
+
+    rng = np.random.default_rng(5)
+    for n in [1, 2, 3, 4, 5, 8, 101, 1000]:
+        for sort in (True, False):
+            t = rng.integers(0, 100_000_000, n).astype(np.uint32)
+            t = np.sort(t) if sort else t
+            assert _median_ns(t) == int(np.median(t)), (n, sort)
+    assert _median_ns(np.array([3, 4], np.uint32)) == 3  # (3 + 4) / 2 = 3.5, truncated as int() does
