@@ -12,7 +12,7 @@ from skyscan.taxonomy import DRONE_ID
 from . import airframes, meshes
 from .config import SceneConfig
 from .meshes import ObjectMesh
-from .scene import Body, SceneObject
+from .scene import Body, SceneObject, box_corners, yaw_matrices
 from .trajectories import static
 
 
@@ -142,6 +142,14 @@ def boxes_over_time(obj: SceneObject, times: np.ndarray) -> np.ndarray:
     return np.stack([np.minimum(b[:-1, 0], b[1:, 0]), np.maximum(b[:-1, 1], b[1:, 1])], axis=1)
 
 
+def static_bounds(corners: np.ndarray, position: tuple[float, float, float], yaw: float) -> np.ndarray:
+    """(2, 3) world bounds of a still object's box ``corners`` (8, 3, local, scaled) placed at
+    ``position`` turned by ``yaw``: :meth:`SceneObject.world_bounds` without making the object."""
+    pts = np.einsum("nij,kj->nki", yaw_matrices(np.array([yaw])), corners) + np.asarray(position)[None, None, :]
+    pts = pts.reshape(-1, 3)
+    return np.stack([pts.min(axis=0), pts.max(axis=0)])
+
+
 def keeps_clear(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
     """Whether boxes ``a`` and ``b`` ((T, 2, 3) or (1, 2, 3), row by row) are at least ``margin``
     apart along some axis in every row (see :func:`boxes_overlap`)."""
@@ -171,6 +179,7 @@ def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
             raise LayoutError(f"object {i + 1} ({mesh.kind}, {2 * reach:.1f} m wide) does not fit in a "
                               f"{cfg.field_size_m:g} m field")
         is_drone = mesh.class_id == DRONE_ID
+        corners = box_corners(scale * mesh.bounds)
         near_sensor = 0  # draws refused by the clearance rule (the rest overlapped something)
         for _ in range(cfg.max_tries):
             xy = rng.uniform(-half + reach, half - reach, 2)
@@ -178,11 +187,10 @@ def place(rng: np.random.Generator, cfg: SceneConfig, bodies: list[Body],
                 near_sensor += 1
                 continue
             z = float(rng.uniform(*cfg.drone_altitude_m)) if is_drone else 0.0
-            obj = SceneObject(first_track_id + i, mesh, static((xy[0], xy[1], z), rng.uniform(0, 2 * np.pi)),
-                              scale)
-            bounds = obj.world_bounds(0.0)[None]
+            yaw = float(rng.uniform(0, 2 * np.pi))
+            bounds = static_bounds(corners, (float(xy[0]), float(xy[1]), z), yaw)[None]
             if all(keeps_clear(bounds, b, cfg.margin_m) for b in taken):
-                placed.append(obj)
+                placed.append(SceneObject(first_track_id + i, mesh, static((xy[0], xy[1], z), yaw), scale))
                 taken.append(bounds)
                 break
         else:

@@ -89,12 +89,17 @@ class EmbreeMesh:
 
     def __init__(self, mesh: ObjectMesh):
         self.scene = rtcore_scene.EmbreeScene(embree_device())
-        tri = mesh.vertices[mesh.faces]
         # the indexed buffers: the same float32 triangles in the same order (so the same BVH and
         # hits), about half embreex's per-triangle copying cost of the unindexed path
         TriangleMesh(self.scene, np.ascontiguousarray(mesh.vertices, np.float32),
                      np.ascontiguousarray(mesh.faces, np.int32))
-        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        v, f = mesh.vertices, mesh.faces
+        a = v[f[:, 0]]
+        e1, e2 = v[f[:, 1]] - a, v[f[:, 2]] - a
+        n = np.empty_like(e1)  # e1 x e2, written out (np.cross's own arithmetic, without its overhead)
+        n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+        n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+        n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
         self.normals = (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
         self.reflectivity = mesh.reflectivity
 

@@ -97,7 +97,7 @@ class SceneObject:
 
     def world_bounds(self, t: float | np.ndarray = 0.0) -> np.ndarray:
         """(2, 3) world axis-aligned bounds over the instants ``t`` (the swept bounds if several)."""
-        corners = _corners(self.scale * self.mesh.bounds)
+        corners = box_corners(self.scale * self.mesh.bounds)
         R, c = self.pose(np.atleast_1d(t))
         pts = np.einsum("nij,kj->nki", R, corners) + c[:, None, :]
         pts = pts.reshape(-1, 3)
@@ -106,7 +106,7 @@ class SceneObject:
     def world_corners(self, t: float = 0.0) -> np.ndarray:
         """(8, 3) world corners at time t of the box that holds the mesh (its local bounds)."""
         R, c = self.pose([t])
-        return _corners(self.scale * self.mesh.bounds) @ R[0].T + c[0]
+        return box_corners(self.scale * self.mesh.bounds) @ R[0].T + c[0]
 
     @property
     def radius(self) -> float:
@@ -117,10 +117,10 @@ class SceneObject:
         """(2, 3) bounds in the local (unscaled) frame of the mesh and its ``parts`` at time t."""
         if not self.parts:
             return self.mesh.bounds
-        pts = [_corners(self.mesh.bounds)]
+        pts = [box_corners(self.mesh.bounds)]
         for p in self.parts:
             Rj, cj = p.joint.local_pose(np.array([float(t)]))
-            pts.append(_corners(p.mesh.bounds) @ Rj[0].T + cj[0])
+            pts.append(box_corners(p.mesh.bounds) @ Rj[0].T + cj[0])
         pts = np.concatenate(pts)
         return np.stack([pts.min(axis=0), pts.max(axis=0)])
 
@@ -140,7 +140,7 @@ class SceneObject:
 _CORNER_ROWS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
 
 
-def _corners(bounds: np.ndarray) -> np.ndarray:
+def box_corners(bounds: np.ndarray) -> np.ndarray:
     """(8, 3) corners of (2, 3) bounds, x slowest, z fastest."""
     return np.asarray(bounds, float)[_CORNER_ROWS, (0, 1, 2)]
 

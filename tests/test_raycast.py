@@ -12,7 +12,7 @@ from skyscan.generators.presets import resolve
 from skyscan.generators.scene import SceneObject
 from skyscan.generators.sequence import generate_frames
 from skyscan.generators.layout import random_drone
-from skyscan.generators.scene import _corners
+from skyscan.generators.scene import box_corners
 from skyscan.generators.sensors import sensor_model, sweep_rays
 from skyscan.generators.trajectories import static
 
@@ -94,7 +94,7 @@ def test_the_box_bound_keeps_every_ray_that_meets_the_box():
                 c = pose[:3, 3] + rng.uniform(-25, 25, 3) * [1, 1, 0.3]
             yaw = rng.uniform(-np.pi, np.pi)
             R = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
-            corners = _corners(np.stack([lo, hi])) @ R.T + c
+            corners = box_corners(np.stack([lo, hi])) @ R.T + c
             radius = float(np.linalg.norm(half)) + rng.uniform(0, 2)  # a sphere that holds the box
             meets = _slab_hits(sweep.origin, sweep.cast_directions, lo, hi, R, c)
             chosen = sweep.sub_indices(sweep.cone(c, radius, corners))
