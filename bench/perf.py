@@ -462,7 +462,8 @@ def _print(title: str, rows: dict) -> None:
 
 def run_perf(args: argparse.Namespace) -> int:
     if args.what == "generate":
-        res = perf_generate(scans=args.scans or 300, repeat=args.repeat, subrays=getattr(args, "subrays", 0))
+        res = perf_generate(scans=args.scans or 300, repeat=args.repeat, preset=args.preset or "paper",
+                            subrays=getattr(args, "subrays", 0))
         _print("perf generate (interleaved scene by scene, one BLAS thread each; ratio = bare Embree cast\n"
                "  time / generator time per scan, min/median/max; target >= 0.7)", res)
     elif args.what == "io":
@@ -487,6 +488,15 @@ def run_perf(args: argparse.Namespace) -> int:
         res = perf_memory(dataset=args.dataset)
         _print("perf memory (peak RSS, MB: generate paper with 2 workers, then read 1 .. all of its sequences,\n"
                "  each in a fresh process; targets: <= 300 MB a worker, reading flat in the sequences read)", res)
+    elif args.what == "workers":
+        from .perf_workers import perf_workers
+
+        if args.workers < 2:
+            raise NotAvailableError(f"perf workers compares 1 worker with more: --workers must be >= 2, "
+                                    f"got {args.workers}")
+        res = perf_workers(preset=args.preset or "paper", workers=args.workers, repeat=max(args.repeat, 1))
+        _print(f"perf workers (skyscan generate {res['preset']}, --workers 1 vs {res['workers']}, interleaved run by "
+               "run, fresh processes;\n  speedup = wall(1) / wall(W), min/median/max; target >= 1.8 with 2)", res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet")
     if args.json:

@@ -8,6 +8,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import pytest
 from threadpoolctl import threadpool_info
 
 import skyscan
@@ -135,3 +136,23 @@ def test_a_labels_median_firing_time_is_numpys_median():
             t = np.sort(t) if sort else t
             assert _median_ns(t) == int(np.median(t)), (n, sort)
     assert _median_ns(np.array([3, 4], np.uint32)) == 3  # (3 + 4) / 2 = 3.5, truncated as int() does
+
+
+def test_perf_workers_times_whole_generate_runs_both_ways(tmp_path: Path):
+    from skyscan.bench.perf_workers import perf_workers
+
+    res = perf_workers("tiny", workers=2, repeat=1)
+    one, two = res["wall_s"]["1"]["median"], res["wall_s"]["2"]["median"]
+    assert res["speedup"]["median"] == pytest.approx(one / two)
+    # each run is a whole process: longer than the bare start-up, and it used CPU
+    assert min(one, two) > res["startup_s"]["min"] > 0
+    assert res["cpu_s"]["1"]["median"] > 0.5 * res["startup_s"]["min"]
+    assert 1.0 <= res["speedup_bound_from_startup"] <= 2.0
+
+
+def test_perf_workers_names_an_unknown_preset():
+    from skyscan.bench.perf_workers import perf_workers
+    from skyscan.errors import SkyscanError
+
+    with pytest.raises(SkyscanError, match="no-such-preset"):
+        perf_workers("no-such-preset", workers=2, repeat=1)
