@@ -32,16 +32,30 @@ def quat_from_matrix(R: np.ndarray) -> np.ndarray:
     return -q if q[3] < 0 else q
 
 
-def matrix_from_quat(q) -> np.ndarray:
-    """3x3 rotation matrix of a quaternion (x, y, z, w); it need not be normalised."""
+def _rotation_rows(q) -> list[list[float]]:
+    """The rows of the 3x3 rotation matrix of a quaternion (x, y, z, w), as Python floats."""
     x, y, z, w = (float(v) for v in q)
     n = x * x + y * y + z * z + w * w
     s = 2.0 / n if n > 0 else 0.0
-    return np.array([
+    return [
         [1 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
         [s * (x * y + z * w), 1 - s * (x * x + z * z), s * (y * z - x * w)],
         [s * (x * z - y * w), s * (y * z + x * w), 1 - s * (x * x + y * y)],
-    ])
+    ]
+
+
+def matrix_from_quat(q) -> np.ndarray:
+    """3x3 rotation matrix of a quaternion (x, y, z, w); it need not be normalised."""
+    return np.array(_rotation_rows(q))
+
+
+def pose_from_quat(q, t) -> np.ndarray:
+    """4x4 homogeneous transform (float64) rotating by quaternion ``q`` (x, y, z, w; it need not
+    be normalised), then translating by ``t`` (3,): :func:`matrix_from_quat` and ``t`` in one
+    array."""
+    r0, r1, r2 = _rotation_rows(q)
+    tx, ty, tz = (float(v) for v in t)
+    return np.array([[*r0, tx], [*r1, ty], [*r2, tz], [0.0, 0.0, 0.0, 1.0]])
 
 
 def quat_mul(a, b) -> np.ndarray:

@@ -29,7 +29,7 @@ from google.protobuf.duration_pb2 import Duration
 from google.protobuf.timestamp_pb2 import Timestamp
 
 from ..frame import ObjectLabel, Points
-from ..rotations import matrix_from_quat, quat_from_matrix
+from ..rotations import pose_from_quat, quat_from_matrix
 from ..taxonomy import class_by_id
 from .topics import POINT_DTYPE, POINT_LAYOUT, POINT_LAYOUT_1_0, POINT_STRIDE, SENSOR_FRAME, WORLD_FRAME
 
@@ -69,12 +69,38 @@ def decode_points(data: bytes) -> Points:
     """Points from a ``foxglove.PointCloud`` of format 1.x.
 
     Format 1.0's fields must all be there, at 1.0's offsets and types; ``return`` (1.1) is read
-    where present and is 0 where not (a 1.0 file); fields a later 1.x adds are ignored.
+    where present and is 0 where not (a 1.0 file); fields a later 1.x adds are ignored. Every
+    array is a C-contiguous copy, independent of ``data``.
     """
     msg = PointCloud()
     msg.ParseFromString(data)
-    if msg.point_stride < POINT_STRIDE:
-        raise ValueError(f"point_stride is {msg.point_stride}, format v1 has at least {POINT_STRIDE}")
+    dtype = _point_dtype(msg)
+    raw = msg.data
+    if len(raw) % msg.point_stride:
+        raise ValueError(f"point data is {len(raw)} bytes, not a multiple of the stride {msg.point_stride}")
+    packed = np.frombuffer(raw, dtype=dtype)
+    # x, y and z one by one: numpy copies a strided (N, 3) block ~4x slower than three columns
+    xyz = np.empty((len(packed), 3), np.float32)
+    for k, axis in enumerate("xyz"):
+        xyz[:, k] = packed[axis]
+    return Points(xyz=xyz, **{name: packed[name].copy() for name in dtype.names[3:]})
+
+
+#: (point stride, fields message, dtype) of point layouts already checked, newest last: files of
+#: one writer all carry the same fields, so comparing with a checked copy replaces the checks.
+_CHECKED_LAYOUTS: list[tuple[int, PointCloud, np.dtype]] = []
+
+
+def _point_dtype(msg: PointCloud) -> np.dtype:
+    """The numpy record of ``msg``'s packed points: x, y, z, then every other :class:`Points`
+    field (``return_id`` only where the message has ``return``); ValueError if the fields are not
+    format 1.x's."""
+    stride = msg.point_stride
+    for known_stride, known, dtype in _CHECKED_LAYOUTS:
+        if stride == known_stride and msg.fields == known.fields:
+            return dtype
+    if stride < POINT_STRIDE:
+        raise ValueError(f"point_stride is {stride}, format v1 has at least {POINT_STRIDE}")
     got = {f.name: (f.offset, f.type) for f in msg.fields}
     missing = [(n, o, t) for n, o, t in _LAYOUT_1_0 if got.get(n) != (o, t)]
     if missing:
@@ -84,13 +110,16 @@ def decode_points(data: bytes) -> Points:
     if ret is not None and ret != (27, PackedElementField.UINT8):
         raise ValueError(f"point field 'return' is at offset {ret[0]} with type {ret[1]}, format 1.1 has "
                          f"offset 27, UINT8")
-    names = [n for n in POINT_DTYPE.names if n != "return_id" or ret is not None]
-    dtype = np.dtype({"names": names, "formats": [POINT_DTYPE.fields[n][0] for n in names],
-                      "offsets": [POINT_DTYPE.fields[n][1] for n in names], "itemsize": msg.point_stride})
-    if len(msg.data) % msg.point_stride:
-        raise ValueError(f"point data is {len(msg.data)} bytes, not a multiple of the stride {msg.point_stride}")
-    packed = np.frombuffer(msg.data, dtype=dtype)
-    return Points(**{name: np.ascontiguousarray(packed[name]) for name in names})
+    names = [n for n in POINT_DTYPE.names if n != "xyz" and (n != "return_id" or ret is not None)]
+    dtype = np.dtype({"names": ["x", "y", "z", *names],
+                      "formats": ["<f4"] * 3 + [POINT_DTYPE.fields[n][0] for n in names],
+                      "offsets": [0, 4, 8] + [POINT_DTYPE.fields[n][1] for n in names],
+                      "itemsize": stride})
+    known = PointCloud()
+    known.fields.extend(msg.fields)
+    _CHECKED_LAYOUTS.append((stride, known, dtype))
+    del _CHECKED_LAYOUTS[:-4]
+    return dtype
 
 
 def encode_tf(sensor_pose: np.ndarray, timestamp_ns: int) -> bytes:
@@ -113,10 +142,7 @@ def decode_tf(data: bytes) -> np.ndarray:
     msg = FrameTransform()
     msg.ParseFromString(data)
     q, t = msg.rotation, msg.translation
-    pose = np.eye(4)
-    pose[:3, :3] = matrix_from_quat((q.x, q.y, q.z, q.w))
-    pose[:3, 3] = (t.x, t.y, t.z)
-    return pose
+    return pose_from_quat((q.x, q.y, q.z, q.w), (t.x, t.y, t.z))
 
 
 def encode_boxes(objects: tuple[ObjectLabel, ...], timestamp_ns: int, lifetime_ns: int) -> bytes:
@@ -165,5 +191,5 @@ def encode_objects(objects: tuple[ObjectLabel, ...], timestamp_ns: int) -> bytes
 
 def decode_objects(data: bytes) -> tuple[ObjectLabel, ...]:
     """Object labels from a ``skyscan.ObjectLabels`` JSON message."""
-    doc = _loads(bytes(data))
-    return tuple(ObjectLabel.from_json(o) for o in doc["objects"])
+    doc = _loads(data if _loads is not json.loads else bytes(data))  # orjson reads a view itself
+    return tuple(map(ObjectLabel.from_json, doc["objects"]))

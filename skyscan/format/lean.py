@@ -74,7 +74,8 @@ def iter_chunk_messages(f: BinaryIO, chunks: list[tuple[int, int]],
     """(channel id, log time, data) of every message, in the order of ``chunks``.
 
     Each chunk's CRC is checked before any of its messages is yielded; a mismatch raises
-    :class:`CrcError` naming the chunk (its index in file order and its byte offset).
+    :class:`CrcError` naming the chunk (its index in file order and its byte offset). Every chunk
+    is decompressed into bytes of its own, so the views stay valid as long as the caller keeps them.
 
     Parameters
     ----------
@@ -82,22 +83,73 @@ def iter_chunk_messages(f: BinaryIO, chunks: list[tuple[int, int]],
     chunks : (offset, length) of each chunk record in file order (:attr:`LeanSummary.chunks`)
     channels : only messages on these channel ids (all if None)
     """
-    for k, (start, length) in enumerate(chunks):
-        data = _chunk_records(f, start, length, f"chunk {k + 1} of {len(chunks)} (at byte {start})")
-        view = memoryview(data)
-        pos, end = 0, len(data)
-        while pos < end:
-            op, length = _RECORD.unpack_from(data, pos)
-            pos += _RECORD.size
-            if op == _OP_MESSAGE:
-                cid, _, log_time, _ = _MESSAGE.unpack_from(data, pos)
-                if channels is None or cid in channels:
-                    yield cid, log_time, view[pos + _MESSAGE.size:pos + length]
-            pos += length
+    for messages in iter_chunks(f, chunks, channels, reuse=False):
+        yield from messages
 
 
-def _chunk_records(f: BinaryIO, start: int, length: int, what: str) -> bytes:
-    """The uncompressed records of the chunk record at ``start``, their size and CRC checked."""
+def iter_chunks(f: BinaryIO, chunks: list[tuple[int, int]], channels: set[int] | None = None,
+                reuse: bool = True) -> Iterator[list[tuple[int, int, memoryview]]]:
+    """The messages of each chunk in turn: a list of (channel id, log time, data) per chunk.
+
+    With ``reuse``, a large chunk is decompressed into a buffer that is reused for a later large
+    chunk (decompressing into memory already mapped is ~25 % faster than into fresh pages): the
+    views of a chunk are then valid only until the next chunk is asked for, and the caller must
+    copy whatever it keeps longer. The buffer goes back to a small per-process pool when the
+    generator ends, so a later reader reuses it too. CRC checks as :func:`iter_chunk_messages`.
+    """
+    buf = _take_buffer() if reuse else None
+    try:
+        for k, (start, length) in enumerate(chunks):
+            what = f"chunk {k + 1} of {len(chunks)} (at byte {start})"
+            data, buf = _chunk_records(f, start, length, what, buf)
+            out = []
+            pos, end = 0, len(data)
+            while pos < end:
+                op, length = _RECORD.unpack_from(data, pos)
+                pos += _RECORD.size
+                if op == _OP_MESSAGE:
+                    cid, _, log_time, _ = _MESSAGE.unpack_from(data, pos)
+                    if channels is None or cid in channels:
+                        out.append((cid, log_time, data[pos + _MESSAGE.size:pos + length]))
+                pos += length
+            yield out
+    finally:
+        if buf is not None and len(_SPARE) < _SPARE_MAX:
+            _SPARE.append(buf)
+
+
+#: Chunks at least this large (uncompressed, bytes) are decompressed into a reused buffer; below
+#: it, one-shot decompression into fresh bytes is as fast (the page faults that a reused buffer
+#: saves cost little on a small chunk, and the streaming decoder's setup costs more).
+REUSE_MIN = 1 << 19
+#: Free chunk buffers kept for reuse by later readers (each is as large as the largest chunk seen).
+_SPARE: list[bytearray] = []
+_SPARE_MAX = 2
+
+
+def detach(view: memoryview | bytes) -> memoryview | bytes:
+    """``view`` itself where it is a view of bytes of their own, else a copy: what a caller of
+    :func:`iter_chunks` keeps beyond the next chunk."""
+    return bytes(view) if isinstance(view, memoryview) and isinstance(view.obj, bytearray) else view
+
+
+def _take_buffer() -> bytearray:
+    """A free chunk buffer from the pool (empty if none); the caller owns it until it gives it back."""
+    try:
+        return _SPARE.pop()
+    except IndexError:
+        return bytearray()
+
+
+def _chunk_records(f: BinaryIO, start: int, length: int, what: str,
+                   buf: bytearray | None = None) -> tuple[memoryview, bytearray | None]:
+    """The uncompressed records of the chunk record at ``start``, their size and CRC checked, and
+    the buffer to pass on to the next call.
+
+    With a buffer (``buf`` not None), a zstd chunk of at least :data:`REUSE_MIN` bytes is
+    decompressed into it (grown if too small) and the records are a view of it; otherwise they are
+    bytes of their own.
+    """
     raw = _record(f, start, length, _OP_CHUNK, "chunk")
     _, _, size, crc, clen = _CHUNK.unpack_from(raw, _RECORD.size)
     pos = _RECORD.size + _CHUNK.size
@@ -108,7 +160,12 @@ def _chunk_records(f: BinaryIO, start: int, length: int, what: str) -> bytes:
     body = memoryview(raw)[pos:pos + dlen]
     if compression == "zstd":
         try:
-            data = _zstd.decompress(body, max_output_size=size)
+            if buf is not None and size >= REUSE_MIN:
+                if len(buf) < size:
+                    buf = bytearray(size)
+                data = _zstd_into(body, buf, size, what)
+            else:
+                data = _zstd.decompress(body, max_output_size=size)
         except zstandard.ZstdError as e:
             raise ChunkError(f"{what}: {e}") from None
     elif compression == "lz4":
@@ -124,7 +181,27 @@ def _chunk_records(f: BinaryIO, start: int, length: int, what: str) -> bytes:
         if got != crc:
             raise CrcError(f"{what}: CRC mismatch (recorded {crc:08x}, computed {got:08x}); the "
                            "file's bytes changed after it was written")
-    return data
+    return memoryview(data), buf
+
+
+def _zstd_into(body: memoryview, buf: bytearray, size: int, what: str) -> memoryview:
+    """The zstd frame ``body`` decompressed into ``buf[:size]``; it must fill exactly ``size`` bytes
+    (:class:`ChunkError` if it ends short, as one-shot decompression of a cut frame does, or runs
+    longer)."""
+    out = memoryview(buf)
+    n = 0
+    with _zstd.stream_reader(body) as reader:
+        while n < size:
+            got = reader.readinto(out[n:size])
+            if not got:
+                break
+            n += got
+        if n < size:
+            raise ChunkError(f"{what}: decompression error: did not decompress full frame "
+                             f"({n} of {size} bytes)")
+        if reader.readinto(bytearray(1)):
+            raise ChunkError(f"{what}: more than the {size} bytes its header says uncompressed")
+    return out[:size]
 
 
 def read_metadata(f: BinaryIO, offset: int, length: int) -> tuple[str, dict[str, str]]:
@@ -135,9 +212,16 @@ def read_metadata(f: BinaryIO, offset: int, length: int) -> tuple[str, dict[str,
     pos += 4
     stop = pos + map_len
     out = {}
-    while pos < stop:
-        key, pos = _string(raw, pos)
-        out[key], pos = _string(raw, pos)
+    unpack = _U32.unpack_from
+    while pos < stop:  # key and value strings, inline (a metadata record is read per file)
+        (n,) = unpack(raw, pos)
+        key = raw[pos + 4:pos + 4 + n]
+        pos += 4 + n
+        (n,) = unpack(raw, pos)
+        out[key.decode()] = raw[pos + 4:pos + 4 + n].decode()
+        pos += 4 + n
+    if pos != stop:
+        raise ChunkError(f"metadata record at byte {offset}: its map runs past its length")
     return name, out
 
 
@@ -219,6 +303,7 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
     Raises :class:`CrcError` if the footer records a summary CRC that the bytes do not match, and
     :class:`ChunkError` (or :class:`struct.error`) on a malformed summary.
     """
+    global _KNOWN_PREFIX
     f.seek(0, 2)
     size = f.tell()
     tail_len = _RECORD.size + _FOOTER.size + len(MAGIC)
@@ -249,10 +334,18 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
     buf = whole[:(offsets_start or footer_start) - summary_start]
     out = LeanSummary(summary_start=summary_start)
     pos = 0
+    known = _KNOWN_PREFIX
+    if known is not None and buf.startswith(known[0]):
+        # the same schema and channel records as the last file: their parse, copied
+        pos = len(known[0])
+        out.schemas, out.channels, out.message_encodings = (dict(d) for d in known[1:])
+    start, prefix = pos, None
     while pos < len(buf):
         op, length = _RECORD.unpack_from(buf, pos)
         p = pos + _RECORD.size
         nxt = p + length
+        if prefix is None and op != _OP_SCHEMA and op != _OP_CHANNEL:
+            prefix = (pos, dict(out.schemas), dict(out.channels), dict(out.message_encodings))
         if op == _OP_SCHEMA:
             (sid,) = _U16.unpack_from(buf, p)
             name, p = _string(buf, p + 2)
@@ -286,5 +379,12 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
         pos = nxt
     if pos != len(buf):
         raise ChunkError("summary section does not end on a record boundary")
+    if start == 0 and prefix is not None and prefix[0] > 0:
+        _KNOWN_PREFIX = (bytes(buf[:prefix[0]]), *prefix[1:])
     out.chunks.sort()
     return out
+
+
+#: (bytes, schemas, channels, message encodings) of the leading schema and channel records of the
+#: last summary parsed in full: every file of a dataset starts its summary with the same ones.
+_KNOWN_PREFIX: tuple[bytes, dict, dict, dict] | None = None

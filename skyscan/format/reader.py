@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import io
+import os
 import struct
 from collections.abc import Iterator
 from pathlib import Path
+from typing import BinaryIO
 
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from google.protobuf.message import DecodeError
@@ -17,8 +20,8 @@ from ..errors import ChecksumError, CorruptFileError, FormatError, ManifestError
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
 from .atomic import checksum_problem
-from .lean import MAGIC, ChunkError, CrcError, LeanSummary, check_data_section, iter_chunk_messages, \
-    read_attachment, read_metadata, read_summary
+from .lean import MAGIC, ChunkError, CrcError, LeanSummary, check_data_section, detach, \
+    iter_chunks, read_attachment, read_metadata, read_summary
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest, missing_sequence
 from .topics import (
     BOXES_TOPIC,
@@ -64,6 +67,41 @@ def check_container(path: Path) -> None:
                                  "it was cut short while being written or copied")
 
 
+#: (schemas, channels, message encodings) of the last summary whose topics passed
+#: :meth:`SequenceReader._check_topics`, and its result: the files of a dataset share them.
+_CHECKED_TOPICS: tuple[tuple[dict, dict, dict], dict[str, int]] | None = None
+
+#: Files up to this size (bytes) are read whole at opening, in one system call, and parsed from
+#: memory: a one-frame file then costs one read instead of one per record (footer, summary,
+#: metadata, chunk); larger files are read a record or a chunk at a time, as they are needed.
+SMALL_FILE = 1 << 20
+
+
+def _open(path: Path) -> BinaryIO:
+    """``path`` open for reading: its bytes in memory if it is at most :data:`SMALL_FILE` long,
+    else the file itself (buffered)."""
+    try:
+        raw = open(path, "rb", buffering=0)
+    except FileNotFoundError:
+        raise FormatError(f"{path}: no such file") from None
+    try:
+        size = os.fstat(raw.fileno()).st_size
+        if size > SMALL_FILE:
+            return io.BufferedReader(raw)
+        chunks = []
+        while size > 0:  # a regular file returns it all in one read; a short read asks again
+            chunk = raw.read(size)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size -= len(chunk)
+        raw.close()
+        return io.BytesIO(chunks[0] if len(chunks) == 1 else b"".join(chunks))
+    except BaseException:
+        raw.close()
+        raise
+
+
 class SequenceReader:
     """One sequence file of format v1.
 
@@ -83,11 +121,8 @@ class SequenceReader:
     """
 
     def __init__(self, path: Path):
-        self.path = Path(path)
-        try:
-            self._file = open(self.path, "rb")
-        except FileNotFoundError:
-            raise FormatError(f"{self.path}: no such file") from None
+        self.path = path if isinstance(path, Path) else Path(path)
+        self._file = _open(self.path)
         try:
             if self._file.read(len(MAGIC)) != MAGIC:
                 raise NotMcapError(f"{self.path}: not an MCAP file (it does not start with the MCAP magic)")
@@ -119,6 +154,10 @@ class SequenceReader:
 
     def _check_topics(self, summary: LeanSummary) -> dict[str, int]:
         """Channel id of each required topic, each checked against format v1's schema."""
+        global _CHECKED_TOPICS
+        layout = (summary.schemas, summary.channels, summary.message_encodings)
+        if _CHECKED_TOPICS is not None and _CHECKED_TOPICS[0] == layout:
+            return dict(_CHECKED_TOPICS[1])
         topics: dict[str, int] = {}
         for cid, (topic, _) in summary.channels.items():
             if topic in TOPIC_SCHEMAS and topic in topics:
@@ -137,6 +176,8 @@ class SequenceReader:
                     f"{self.path}: topic {topic} has schema {got[0] or 'none'!r} ({got[1] or 'no'} "
                     f"encoding), messages in {got[2]!r}; format v1 has {want[0]!r} ({want[1]}), "
                     f"messages in {want[2]!r}: not a skyscan sequence file")
+        _CHECKED_TOPICS = ((dict(summary.schemas), dict(summary.channels),
+                            dict(summary.message_encodings)), dict(topics))
         return topics
 
     def _info(self, m: dict[str, str]) -> SequenceInfo:
@@ -202,31 +243,42 @@ class SequenceReader:
             raise FormatError(f"{self.path}: {CONFIG_ATTACHMENT} attachment unreadable ({e})") from None
         raise FormatError(f"{self.path}: no {CONFIG_ATTACHMENT} attachment")
 
-    def _iter_messages(self, channels: dict[int, str]) -> Iterator[tuple[str, int, memoryview]]:
+    def _iter_chunks(self, channels: dict[int, str]) -> Iterator[list[tuple[str, int, memoryview]]]:
+        """(topic, log time, data) of the messages on ``channels``, a list per chunk; a chunk's
+        views are valid only until the next list is asked for (see :func:`.lean.iter_chunks`)."""
         try:
             if not self._summary.chunks:  # an unchunked file: the mcap package's linear walk
                 for _, channel, message in self._mcap().iter_messages(log_time_order=False):
                     if channel.id in channels:
-                        yield channels[channel.id], message.log_time, memoryview(message.data)
+                        yield [(channels[channel.id], message.log_time, memoryview(message.data))]
                 return
-            for cid, t, data in iter_chunk_messages(self._file, self._summary.chunks, set(channels)):
-                yield channels[cid], t, data
+            for messages in iter_chunks(self._file, self._summary.chunks, set(channels)):
+                yield [(channels[cid], t, data) for cid, t, data in messages]
         except (CrcError, CRCValidationError) as e:
             raise CorruptFileError(f"{self.path}: {e}") from None
         except (ChunkError, McapError, struct.error, RuntimeError) as e:
             raise FormatError(f"{self.path}: corrupt MCAP data ({e})") from None
 
+    def _iter_messages(self, channels: dict[int, str]) -> Iterator[tuple[str, int, memoryview]]:
+        """(topic, log time, data) of the messages on ``channels``; each view is valid only until
+        the next message is asked for (decode it at once)."""
+        for messages in self._iter_chunks(channels):
+            yield from messages
+
     def __iter__(self) -> Iterator[Frame]:
         """Frames in time order, decoded one at a time (the writer only appends later frames,
         so file order is time order)."""
-        current: dict[str, memoryview] = {}
+        current: dict[str, memoryview | bytes] = {}
         t_current = None
-        for topic, t, data in self._iter_messages(self._frame_channels):
-            if t_current is not None and t != t_current:
-                yield self._frame(t_current, current)
-                current = {}
-            t_current = t
-            current[topic] = data
+        for messages in self._iter_chunks(self._frame_channels):
+            for topic, t, data in messages:
+                if t_current is not None and t != t_current:
+                    yield self._frame(t_current, current)
+                    current = {}
+                t_current = t
+                current[topic] = data
+            # a frame that goes on in the next chunk keeps its own copy of what it has so far
+            current = {topic: detach(data) for topic, data in current.items()}
         if t_current is not None:
             yield self._frame(t_current, current)
 
@@ -297,6 +349,7 @@ class Dataset:
         self.manifest: Manifest = load_manifest(self.root)
         self._files = {s.id: s.file for s in self.manifest.sequences}
         self._frames = {s.id: s.frames for s in self.manifest.sequences}
+        self._sequences_dir = self.root / SEQUENCES_DIR
 
     @property
     def sequence_ids(self) -> list[str]:
@@ -304,16 +357,19 @@ class Dataset:
 
     def path_of(self, sequence_id: str) -> Path:
         try:
-            return self.root / SEQUENCES_DIR / self._files[sequence_id]
+            return self._sequences_dir / self._files[sequence_id]
         except KeyError:
             raise ManifestError(f"{self.root}: no sequence {sequence_id!r} in the manifest") from None
 
     def open(self, sequence_id: str) -> SequenceReader:
         """The sequence's reader; its frame count must agree with the manifest's."""
         path = self.path_of(sequence_id)
-        if not path.is_file():
-            raise ManifestError(missing_sequence(self.root, self._files[sequence_id]))
-        reader = SequenceReader(path)
+        try:
+            reader = SequenceReader(path)
+        except (FormatError, OSError):
+            if not path.is_file():  # asked only when opening fails: one system call less a file
+                raise ManifestError(missing_sequence(self.root, self._files[sequence_id])) from None
+            raise
         want = self._frames[sequence_id]
         if reader.num_frames != want:
             reader.close()
