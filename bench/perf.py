@@ -157,27 +157,43 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper", subr
 def _zstd_limit(path: Path):
     """A function reading ``path`` and zstd-decompressing each of its chunks, nothing else: the
     floor under any reader of the file (no CRC, no parsing). The chunk offsets come from the
-    file's summary, read once, untimed, with the ``mcap`` library."""
+    file's summary, read once, untimed, with the ``mcap`` library. It decompresses as fast as the
+    skyscan reader does: a chunk of at least ``lean.REUSE_MIN`` bytes into one buffer allocated
+    once (decompressing into fresh pages costs ~25 % more), a smaller one in one shot."""
     import struct
 
     import zstandard
     from mcap.reader import make_reader
 
+    from skyscan.format.lean import REUSE_MIN
+
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()
-    chunks = [(c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes] if summary else []
+    chunks = [(c.chunk_start_offset, c.chunk_length, c.uncompressed_size)
+              for c in summary.chunk_indexes] if summary else []
     dctx = zstandard.ZstdDecompressor()
     head = struct.Struct("<BQQQQIi")  # opcode, length, start, end, uncompressed size, crc, len(compression)
+    buf = memoryview(bytearray(max((c[2] for c in chunks), default=0)))
 
     def limit() -> int:
         n = 0
         with open(path, "rb") as f:
-            for start, length in chunks:
+            for start, length, _ in chunks:
                 f.seek(start)
                 raw = memoryview(f.read(length))
                 _, _, _, _, size, _, clen = head.unpack_from(raw, 0)
                 pos = head.size + clen + 8
-                n += len(dctx.decompress(raw[pos:], max_output_size=size))
+                if size >= REUSE_MIN:
+                    with dctx.stream_reader(raw[pos:]) as reader:
+                        got = 0
+                        while got < size:
+                            k = reader.readinto(buf[got:size])
+                            if not k:
+                                break
+                            got += k
+                    n += got
+                else:
+                    n += len(dctx.decompress(raw[pos:], max_output_size=size))
         return n
 
     return limit
