@@ -11,11 +11,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from skyscan.taxonomy import class_by_name
+
+if TYPE_CHECKING:
+    import trimesh
+
+# trimesh is imported where a mesh is first built, not with this module: importing it costs about
+# 0.4 s, which every CLI command would pay (they read the presets, which read this module)
 
 #: Surface reflectivity ranges (Lambertian albedo at 905 nm) per material.
 REFLECTIVITY: dict[str, tuple[float, float]] = {
@@ -60,6 +66,8 @@ class ObjectMesh:
     radius: float = field(init=False, repr=False)
 
     def to_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
+
         return trimesh.Trimesh(self.vertices, self.faces, process=False)
 
 
@@ -94,6 +102,8 @@ class _Builder:
 @lru_cache(maxsize=None)
 def _template(name: str, sections: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Unit shapes from trimesh, base or centre at the origin as each builder needs."""
+    import trimesh.creation
+
     if name == "box":  # unit cube centred at the origin
         m = trimesh.creation.box(extents=(1, 1, 1))
     elif name == "cylinder":  # radius 1, height 1, base at z = 0
@@ -195,6 +205,8 @@ def primitive(rng: np.random.Generator, kind: str, size_m: float) -> ObjectMesh:
     elif kind == "torus":
         major = size_m / 2 * 0.7
         minor = major * rng.uniform(0.2, 0.45)
+        import trimesh.creation
+
         m = trimesh.creation.torus(major_radius=major, minor_radius=minor, major_sections=24,
                                    minor_sections=12)
         v = np.asarray(m.vertices)
