@@ -10,7 +10,6 @@ to tip of opposite propellers for a multirotor, wingtip to wingtip otherwise.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import meshes
 from .meshes import ObjectMesh, _Builder, _rot_x, _rot_z, _template
@@ -127,5 +126,7 @@ def tilted(mesh: ObjectMesh, angle_rad: float, axis_azimuth_rad: float) -> Objec
     """``mesh`` tilted by ``angle_rad`` about the horizontal axis at ``axis_azimuth_rad``."""
     if angle_rad == 0.0:
         return mesh
+    from scipy.spatial.transform import Rotation  # imported here: ~0.3 s, for tilted airframes only
+
     R = Rotation.from_rotvec(angle_rad * np.array([np.cos(axis_azimuth_rad), np.sin(axis_azimuth_rad), 0.0]))
     return ObjectMesh(mesh.vertices @ R.as_matrix().T, mesh.faces, mesh.reflectivity, mesh.class_id, mesh.kind)

@@ -19,7 +19,6 @@ from collections.abc import Iterator
 from functools import lru_cache
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from skyscan.frame import Frame, ObjectLabel, Points
 from skyscan.rotations import quat_from_matrix, quat_mul, yaw_quat
@@ -43,8 +42,13 @@ def mount_pose(group: GroupConfig) -> np.ndarray:
 @lru_cache(maxsize=64)
 def _mount_pose(m: MountConfig) -> np.ndarray:
     pose = np.eye(4)
-    # pitch > 0 lifts the forward axis: a rotation of -pitch about +y
-    pose[:3, :3] = Rotation.from_euler("ZYX", [m.yaw_deg, -m.pitch_deg, m.roll_deg], degrees=True).as_matrix()
+    if m.yaw_deg or m.pitch_deg or m.roll_deg:  # (an upright mount is the identity, exactly)
+        # scipy.spatial costs ~0.3 s to import: only where a mount is turned
+        from scipy.spatial.transform import Rotation
+
+        # pitch > 0 lifts the forward axis: a rotation of -pitch about +y
+        pose[:3, :3] = Rotation.from_euler("ZYX", [m.yaw_deg, -m.pitch_deg, m.roll_deg],
+                                           degrees=True).as_matrix()
     pose[:3, 3] = (0.0, 0.0, m.height_m)
     return pose
 

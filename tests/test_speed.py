@@ -156,3 +156,22 @@ def test_perf_workers_names_an_unknown_preset():
 
     with pytest.raises(SkyscanError, match="no-such-preset"):
         perf_workers("no-such-preset", workers=2, repeat=1)
+
+
+def test_the_mount_pose_is_scipys_rotation_bit_for_bit():
+    # an upright mount skips scipy (slow to import): its matrix must still be exactly scipy's
+    import dataclasses
+
+    from scipy.spatial.transform import Rotation
+
+    from skyscan.generators.config import MountConfig
+    from skyscan.generators.sequence import mount_pose
+
+    cfg, _ = resolve("paper")
+    g = cfg.groups[0]
+    for m in [MountConfig(height_m=3.0), MountConfig(1.8, roll_deg=2.0, pitch_deg=7.5, yaw_deg=-30.0),
+              MountConfig(1.0, pitch_deg=-0.0)]:
+        pose = mount_pose(dataclasses.replace(g, sensor=dataclasses.replace(g.sensor, mount=m)))
+        ref = Rotation.from_euler("ZYX", [m.yaw_deg, -m.pitch_deg, m.roll_deg], degrees=True).as_matrix()
+        assert pose[:3, :3].tobytes() == ref.tobytes()
+        assert tuple(pose[:3, 3]) == (0.0, 0.0, m.height_m)
