@@ -86,6 +86,16 @@ class Points:
             if name != "xyz":
                 _check_array(name, getattr(self, name), n)
 
+    @classmethod
+    def _unchecked(cls, **fields: np.ndarray) -> "Points":
+        """Points from arrays that are known to have every field's dtype and shape, all of them
+        given (the format's decoder builds them so): the constructor's checks, which cost more
+        than decoding a small sweep, skipped. Not for arrays from anywhere else."""
+        points = object.__new__(cls)
+        for name in POINT_FIELDS:
+            object.__setattr__(points, name, fields[name])
+        return points
+
     def __len__(self) -> int:
         return int(self.xyz.shape[0])
 

@@ -34,7 +34,7 @@ def quat_from_matrix(R: np.ndarray) -> np.ndarray:
 
 def _rotation_rows(q) -> list[list[float]]:
     """The rows of the 3x3 rotation matrix of a quaternion (x, y, z, w), as Python floats."""
-    x, y, z, w = (float(v) for v in q)
+    x, y, z, w = map(float, q)
     n = x * x + y * y + z * z + w * w
     s = 2.0 / n if n > 0 else 0.0
     return [
@@ -54,7 +54,7 @@ def pose_from_quat(q, t) -> np.ndarray:
     be normalised), then translating by ``t`` (3,): :func:`matrix_from_quat` and ``t`` in one
     array."""
     r0, r1, r2 = _rotation_rows(q)
-    tx, ty, tz = (float(v) for v in t)
+    tx, ty, tz = map(float, t)
     return np.array([[*r0, tx], [*r1, ty], [*r2, tz], [0.0, 0.0, 0.0, 1.0]])
 
 

@@ -200,3 +200,25 @@ def test_the_pose_is_scipys_rotation_and_the_translation():
         np.testing.assert_array_equal(pose[:3, 3], t)
         np.testing.assert_array_equal(pose[3], [0, 0, 0, 1])
         assert pose.dtype == np.float64 and pose.flags["C_CONTIGUOUS"]
+
+
+def test_decoded_points_are_what_the_checked_constructor_accepts(written):
+    """The decoder builds Points without the constructor's checks: its arrays must pass them."""
+    from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+
+    from skyscan.frame import POINT_FIELDS, Points
+
+    path, _ = written
+    with SequenceReader(path) as r:
+        decoded = [f.points for f in r]
+    msg = PointCloud()  # a format 1.0 message: no `return` field, every point the strongest return
+    msg.ParseFromString(codec.encode_points(decoded[0], 0))
+    del msg.fields[-1]
+    assert msg.fields[-1].name == "class_id"
+    v10 = codec.decode_points(msg.SerializeToString())
+    assert v10.return_id.dtype == np.uint8 and not v10.return_id.any()
+    for p in (*decoded, v10):
+        for name, (dtype, tail, _, _) in POINT_FIELDS.items():
+            a = getattr(p, name)
+            assert a.dtype == dtype and a.shape == (len(p), *tail) and a.flags["C_CONTIGUOUS"], name
+        assert Points(**{name: getattr(p, name) for name in POINT_FIELDS}).equals(p)

@@ -83,7 +83,11 @@ def decode_points(data: bytes) -> Points:
     xyz = np.empty((len(packed), 3), np.float32)
     for k, axis in enumerate("xyz"):
         xyz[:, k] = packed[axis]
-    return Points(xyz=xyz, **{name: packed[name].copy() for name in dtype.names[3:]})
+    fields = {name: packed[name].copy() for name in dtype.names[3:]}
+    if "return_id" not in fields:  # a format 1.0 file: every point the strongest return
+        fields["return_id"] = np.zeros(len(packed), np.uint8)
+    # every array has its field's dtype and shape by construction (_point_dtype's record)
+    return Points._unchecked(xyz=xyz, **fields)
 
 
 #: (point stride, fields message, dtype) of point layouts already checked, newest last: files of
