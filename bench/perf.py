@@ -158,14 +158,14 @@ def _zstd_limit(path: Path):
     """A function reading ``path`` and zstd-decompressing each of its chunks, nothing else: the
     floor under any reader of the file (no CRC, no parsing). The chunk offsets come from the
     file's summary, read once, untimed, with the ``mcap`` library. It decompresses as fast as the
-    skyscan reader does: a chunk of at least ``lean.REUSE_MIN`` bytes into one buffer allocated
+    skyscan reader does: a chunk of at least ``chunks.REUSE_MIN`` bytes into one buffer allocated
     once (decompressing into fresh pages costs ~25 % more), a smaller one in one shot."""
     import struct
 
     import zstandard
     from mcap.reader import make_reader
 
-    from skyscan.format.lean import REUSE_MIN
+    from skyscan.format.chunks import REUSE_MIN
 
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()

@@ -118,7 +118,8 @@ def test_rerun_mcap_check_passes(dataset: Path):
 def test_lean_chunk_reader_matches_the_mcap_reader(tmp_path: Path):
     """skyscan's fast message walk yields exactly what the mcap package reads, across chunks."""
     from skyscan.format import write_sequence
-    from skyscan.format.lean import iter_chunk_messages, read_metadata, read_summary
+    from skyscan.format.chunks import iter_chunk_messages
+    from skyscan.format.lean import read_metadata, read_summary
 
     from conftest import make_info
 

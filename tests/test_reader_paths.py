@@ -2,7 +2,7 @@
 
 A file is read whole at opening when it is small (:data:`skyscan.format.reader.SMALL_FILE`), else
 record by record; a large zstd chunk is decompressed into a reused buffer
-(:data:`skyscan.format.lean.REUSE_MIN`), else into bytes of its own. Each test runs on every
+(:data:`skyscan.format.chunks.REUSE_MIN`), else into bytes of its own. Each test runs on every
 combination, forced by the two thresholds, against the frames that were written (the oracle) and
 the ``mcap`` package's reading of the same file.
 """
@@ -18,7 +18,8 @@ from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
 from skyscan.errors import CorruptFileError, FormatError, SchemaError, TruncatedFileError
-from skyscan.format import SequenceReader, codec, lean, reader, write_sequence
+from skyscan.format import SequenceReader, codec, reader, write_sequence
+from skyscan.format import chunks as chunk_reader
 
 from conftest import make_frames, make_info
 
@@ -30,7 +31,7 @@ PATHS = {"whole+reuse": (1 << 40, 0), "whole+fresh": (1 << 40, 1 << 40),
 def path_kind(request, monkeypatch) -> str:
     small, reuse = PATHS[request.param]
     monkeypatch.setattr(reader, "SMALL_FILE", small)
-    monkeypatch.setattr(lean, "REUSE_MIN", reuse)
+    monkeypatch.setattr(chunk_reader, "REUSE_MIN", reuse)
     return request.param
 
 
@@ -137,8 +138,8 @@ def test_a_cut_zstd_frame_is_refused(written, path_kind, tmp_path):
     struct.pack_into("<Q", rec, 1, len(rec) - 9)  # the record's own length
     (tmp_path / "rec.bin").write_bytes(bytes(rec))
     with open(tmp_path / "rec.bin", "rb") as f:
-        with pytest.raises(lean.ChunkError, match="chunk 1 of 1 .*did not decompress full frame"):
-            list(lean.iter_chunks(f, [(0, len(rec))]))
+        with pytest.raises(chunk_reader.ChunkError, match="chunk 1 of 1 .*did not decompress full frame"):
+            list(chunk_reader.iter_chunks(f, [(0, len(rec))]))
 
 
 def test_a_flipped_summary_byte_and_a_truncated_file_fail_on_opening(written, path_kind, tmp_path):

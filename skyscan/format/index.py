@@ -22,7 +22,8 @@ import numpy as np
 
 from ..errors import FormatError
 from ..frame import Frame
-from .lean import ChunkError, LeanSummary, iter_chunk_messages
+from .chunks import iter_chunk_messages
+from .lean import ChunkError, LeanSummary
 from .reader import SequenceReader
 from .topics import POINTS_TOPIC
 

@@ -20,8 +20,9 @@ from ..errors import ChecksumError, CorruptFileError, FormatError, ManifestError
 from ..frame import Frame, ObjectLabel, SequenceInfo
 from . import codec
 from .atomic import checksum_problem
-from .lean import MAGIC, ChunkError, CrcError, LeanSummary, check_data_section, detach, \
-    iter_chunks, read_attachment, read_metadata, read_summary
+from .chunks import detach, iter_chunks
+from .lean import MAGIC, ChunkError, CrcError, LeanSummary, check_data_section, read_attachment, \
+    read_metadata, read_summary
 from .manifest import SEQUENCES_DIR, Manifest, check_format_version, load_manifest, missing_sequence
 from .topics import (
     BOXES_TOPIC,
@@ -245,7 +246,7 @@ class SequenceReader:
 
     def _iter_chunks(self, channels: dict[int, str]) -> Iterator[list[tuple[str, int, memoryview]]]:
         """(topic, log time, data) of the messages on ``channels``, a list per chunk; a chunk's
-        views are valid only until the next list is asked for (see :func:`.lean.iter_chunks`)."""
+        views are valid only until the next list is asked for (see :func:`.chunks.iter_chunks`)."""
         try:
             if not self._summary.chunks:  # an unchunked file: the mcap package's linear walk
                 for _, channel, message in self._mcap().iter_messages(log_time_order=False):
