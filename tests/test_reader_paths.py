@@ -223,3 +223,28 @@ def test_decoded_points_are_what_the_checked_constructor_accepts(written):
             a = getattr(p, name)
             assert a.dtype == dtype and a.shape == (len(p), *tail) and a.flags["C_CONTIGUOUS"], name
         assert Points(**{name: getattr(p, name) for name in POINT_FIELDS}).equals(p)
+
+
+def test_a_label_from_json_is_the_constructors_label():
+    """from_json sets the fields without calling __init__: it must equal the constructor's label,
+    value for value and type for type, also from JSON ints, and that needs no __post_init__."""
+    import dataclasses
+
+    from skyscan.frame import ObjectLabel
+
+    assert not hasattr(ObjectLabel, "__post_init__")  # else from_json would skip it
+    rng = np.random.default_rng(9)
+    for k in range(50):
+        c, s, o, v = rng.normal(size=3), rng.random(3), rng.normal(size=4), rng.normal(size=3)
+        doc = {"track_id": k + 1, "class_id": k % 9, "class": "x", "center": c.tolist(),
+               "size": [int(x) for x in 10 * s] if k % 2 else s.tolist(), "orientation": o.tolist(),
+               "velocity": v.tolist(), "t_offset_ns": 1000 * k, "num_points": k,
+               "visible": (k % 3 > 0) if k % 2 else int(k % 3 > 0)}
+        want = ObjectLabel(k + 1, k % 9, tuple(map(float, c)), tuple(float(x) for x in doc["size"]),
+                           tuple(map(float, o)), tuple(map(float, v)), 1000 * k, k, k % 3 > 0)
+        got = ObjectLabel.from_json(doc)
+        assert got == want and hash(got) == hash(want) and repr(got) == repr(want)
+        assert [type(x) for x in dataclasses.astuple(got)] == [type(x) for x in dataclasses.astuple(want)]
+        assert all(type(x) is float for x in got.size)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            got.track_id = 0
