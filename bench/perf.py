@@ -159,7 +159,7 @@ def _zstd_limit(path: Path):
     floor under any reader of the file (no CRC, no parsing). The chunk offsets come from the
     file's summary, read once, untimed, with the ``mcap`` library. It decompresses as fast as the
     skyscan reader does: a chunk of at least ``chunks.REUSE_MIN`` bytes into one buffer allocated
-    once (decompressing into fresh pages costs ~25 % more), a smaller one in one shot."""
+    once (~7 % faster than fresh bytes on ``maneuver``'s 4 MiB chunks), a smaller one in one shot."""
     import struct
 
     import zstandard
