@@ -2,7 +2,7 @@
 
 A file is read whole at opening when it is small (:data:`skyscan.format.reader.SMALL_FILE`), else
 record by record; a large zstd chunk is decompressed into a reused buffer
-(:data:`skyscan.format.lean.REUSE_MIN`), else into bytes of its own. Each test runs on every
+(:data:`skyscan.format.chunks.REUSE_MIN`), else into bytes of its own. Each test runs on every
 combination, forced by the two thresholds, against the frames that were written (the oracle) and
 the ``mcap`` package's reading of the same file.
 """
@@ -18,7 +18,8 @@ from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
 from skyscan.errors import CorruptFileError, FormatError, SchemaError, TruncatedFileError
-from skyscan.format import SequenceReader, codec, lean, reader, write_sequence
+from skyscan.format import SequenceReader, codec, reader, write_sequence
+from skyscan.format import chunks as chunk_reader
 
 from conftest import make_frames, make_info
 
@@ -30,7 +31,7 @@ PATHS = {"whole+reuse": (1 << 40, 0), "whole+fresh": (1 << 40, 1 << 40),
 def path_kind(request, monkeypatch) -> str:
     small, reuse = PATHS[request.param]
     monkeypatch.setattr(reader, "SMALL_FILE", small)
-    monkeypatch.setattr(lean, "REUSE_MIN", reuse)
+    monkeypatch.setattr(chunk_reader, "REUSE_MIN", reuse)
     return request.param
 
 
@@ -137,8 +138,8 @@ def test_a_cut_zstd_frame_is_refused(written, path_kind, tmp_path):
     struct.pack_into("<Q", rec, 1, len(rec) - 9)  # the record's own length
     (tmp_path / "rec.bin").write_bytes(bytes(rec))
     with open(tmp_path / "rec.bin", "rb") as f:
-        with pytest.raises(lean.ChunkError, match="chunk 1 of 1 .*did not decompress full frame"):
-            list(lean.iter_chunks(f, [(0, len(rec))]))
+        with pytest.raises(chunk_reader.ChunkError, match="chunk 1 of 1 .*did not decompress full frame"):
+            list(chunk_reader.iter_chunks(f, [(0, len(rec))]))
 
 
 def test_a_flipped_summary_byte_and_a_truncated_file_fail_on_opening(written, path_kind, tmp_path):
@@ -200,3 +201,50 @@ def test_the_pose_is_scipys_rotation_and_the_translation():
         np.testing.assert_array_equal(pose[:3, 3], t)
         np.testing.assert_array_equal(pose[3], [0, 0, 0, 1])
         assert pose.dtype == np.float64 and pose.flags["C_CONTIGUOUS"]
+
+
+def test_decoded_points_are_what_the_checked_constructor_accepts(written):
+    """The decoder builds Points without the constructor's checks: its arrays must pass them."""
+    from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+
+    from skyscan.frame import POINT_FIELDS, Points
+
+    path, _ = written
+    with SequenceReader(path) as r:
+        decoded = [f.points for f in r]
+    msg = PointCloud()  # a format 1.0 message: no `return` field, every point the strongest return
+    msg.ParseFromString(codec.encode_points(decoded[0], 0))
+    del msg.fields[-1]
+    assert msg.fields[-1].name == "class_id"
+    v10 = codec.decode_points(msg.SerializeToString())
+    assert v10.return_id.dtype == np.uint8 and not v10.return_id.any()
+    for p in (*decoded, v10):
+        for name, (dtype, tail, _, _) in POINT_FIELDS.items():
+            a = getattr(p, name)
+            assert a.dtype == dtype and a.shape == (len(p), *tail) and a.flags["C_CONTIGUOUS"], name
+        assert Points(**{name: getattr(p, name) for name in POINT_FIELDS}).equals(p)
+
+
+def test_a_label_from_json_is_the_constructors_label():
+    """from_json sets the fields without calling __init__: it must equal the constructor's label,
+    value for value and type for type, also from JSON ints, and that needs no __post_init__."""
+    import dataclasses
+
+    from skyscan.frame import ObjectLabel
+
+    assert not hasattr(ObjectLabel, "__post_init__")  # else from_json would skip it
+    rng = np.random.default_rng(9)
+    for k in range(50):
+        c, s, o, v = rng.normal(size=3), rng.random(3), rng.normal(size=4), rng.normal(size=3)
+        doc = {"track_id": k + 1, "class_id": k % 9, "class": "x", "center": c.tolist(),
+               "size": [int(x) for x in 10 * s] if k % 2 else s.tolist(), "orientation": o.tolist(),
+               "velocity": v.tolist(), "t_offset_ns": 1000 * k, "num_points": k,
+               "visible": (k % 3 > 0) if k % 2 else int(k % 3 > 0)}
+        want = ObjectLabel(k + 1, k % 9, tuple(map(float, c)), tuple(float(x) for x in doc["size"]),
+                           tuple(map(float, o)), tuple(map(float, v)), 1000 * k, k, k % 3 > 0)
+        got = ObjectLabel.from_json(doc)
+        assert got == want and hash(got) == hash(want) and repr(got) == repr(want)
+        assert [type(x) for x in dataclasses.astuple(got)] == [type(x) for x in dataclasses.astuple(want)]
+        assert all(type(x) is float for x in got.size)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            got.track_id = 0
