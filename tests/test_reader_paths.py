@@ -248,3 +248,19 @@ def test_a_label_from_json_is_the_constructors_label():
         assert all(type(x) is float for x in got.size)
         with pytest.raises(dataclasses.FrozenInstanceError):
             got.track_id = 0
+
+
+def test_readers_in_threads_read_what_was_written(written, path_kind):
+    """Each thread decompresses with its own zstd decompressor (python-zstandard's are not safe to
+    share) and its own reused buffer."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    path, frames = written
+
+    def read(_):
+        with SequenceReader(path) as r:
+            return list(r)
+
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(read, range(8)))
+    assert all(len(got) == len(frames) and all(_same(g, w) for g, w in zip(got, frames)) for got in results)

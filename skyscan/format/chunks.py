@@ -7,6 +7,7 @@ checked before any of its messages is handed out, where the writer recorded one.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator
 from typing import BinaryIO
 
@@ -16,7 +17,15 @@ import zstandard
 from .lean import _CHUNK, _MESSAGE, _OP_CHUNK, _OP_MESSAGE, _RECORD, _U64, ChunkError, CrcError, \
     _record, crc32
 
-_zstd = zstandard.ZstdDecompressor()
+_local = threading.local()
+
+
+def _zstd() -> zstandard.ZstdDecompressor:
+    """This thread's decompressor: python-zstandard's are not safe to share between threads."""
+    d = getattr(_local, "zstd", None)
+    if d is None:
+        d = _local.zstd = zstandard.ZstdDecompressor()
+    return d
 
 
 def iter_chunk_messages(f: BinaryIO, chunks: list[tuple[int, int]],
@@ -116,7 +125,7 @@ def _chunk_records(f: BinaryIO, start: int, length: int, what: str,
                     buf = bytearray(size)
                 data = _zstd_into(body, buf, size, what)
             else:
-                data = _zstd.decompress(body, max_output_size=size)
+                data = _zstd().decompress(body, max_output_size=size)
         except zstandard.ZstdError as e:
             raise ChunkError(f"{what}: {e}") from None
     elif compression == "lz4":
@@ -141,7 +150,7 @@ def _zstd_into(body: memoryview, buf: bytearray, size: int, what: str) -> memory
     longer)."""
     out = memoryview(buf)
     n = 0
-    with _zstd.stream_reader(body) as reader:
+    with _zstd().stream_reader(body) as reader:
         while n < size:
             got = reader.readinto(out[n:size])
             if not got:
