@@ -95,3 +95,19 @@ def test_a_chunk_closes_once_it_passes_the_chunk_size_not_when_it_reaches_it():
     assert got == ref
     chunks = make_reader(io.BytesIO(got)).get_summary().chunk_indexes
     assert [c.uncompressed_size for c in chunks] == [35 + 35 + 4 * 40, 4 * 40]
+
+
+def test_writers_in_threads_write_the_same_bytes():
+    # each thread compresses with its own zstd compressor (python-zstandard's are not thread-safe)
+    from concurrent.futures import ThreadPoolExecutor
+
+    calls = _calls(np.random.default_rng(9), 300)
+    ref, _, _ = _pair(calls, 3000)
+
+    def write(_):
+        out = io.BytesIO()
+        _replay(LeanWriter(out, "skyscan test", 3000), calls, True)
+        return out.getvalue()
+
+    with ThreadPoolExecutor(4) as pool:
+        assert all(got == ref for got in pool.map(write, range(8)))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import struct
+import threading
 from functools import lru_cache
 from typing import BinaryIO
 
@@ -38,9 +39,17 @@ _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 _TIME_OFFSET = struct.Struct("<QQ")
 _ID_COUNT = struct.Struct("<HQ")
 
-#: The ``mcap`` writer compresses each chunk with ``zstandard.compress`` (level 3); one compressor
-#: with the same parameters gives the same bytes without being made anew for every chunk.
-_ZSTD = zstandard.ZstdCompressor(level=3)
+_local = threading.local()
+
+
+def _zstd() -> zstandard.ZstdCompressor:
+    """This thread's compressor (python-zstandard's are not safe to share between threads). The
+    ``mcap`` writer compresses each chunk with ``zstandard.compress`` (level 3); one compressor with
+    the same parameters gives the same bytes without being made anew for every chunk."""
+    c = getattr(_local, "zstd", None)
+    if c is None:
+        c = _local.zstd = zstandard.ZstdCompressor(level=3)
+    return c
 
 
 def _string(s: str) -> bytes:
@@ -182,7 +191,7 @@ class LeanWriter:
         if self._chunk_messages == 0:
             return
         raw = b"".join(self._chunk)
-        packed = _ZSTD.compress(raw)
+        packed = _zstd().compress(raw)
         head = (_U64.pack(self._chunk_start) + _U64.pack(self._chunk_end) + _U64.pack(len(raw))
                 + _U32.pack(crc32(raw)) + _string("zstd") + _U64.pack(len(packed)))
         chunk_offset = self._offset
