@@ -181,16 +181,19 @@ class ObjectLabel:
         }
 
     @classmethod
-    def from_json(cls, d: dict) -> "ObjectLabel":
-        """The label from its ``/labels/objects`` form (:meth:`to_json`), every value converted."""
-        track, cls_id, center, size, orientation, velocity, t_offset, points, visible = _LABEL_KEYS(d)
-        label = object.__new__(cls)
+    def from_json(cls, d: dict, _new=object.__new__, _set=object.__setattr__) -> "ObjectLabel":
+        """The label from its ``/labels/objects`` form (:meth:`to_json`), every value converted; a
+        vector of the wrong length is a ValueError."""
+        track, cls_id, (cx, cy, cz), (sx, sy, sz), (qx, qy, qz, qw), (vx, vy, vz), t_offset, points, \
+            visible = _LABEL_KEYS(d)
+        label = _new(cls)
         # the generated __init__ only sets the fields (there is no __post_init__): setting them at
-        # once is equal and a third faster, which counts at a dozen labels a frame
-        object.__setattr__(label, "__dict__", {
-            "track_id": int(track), "class_id": int(cls_id), "center": tuple(map(float, center)),
-            "size": tuple(map(float, size)), "orientation": tuple(map(float, orientation)),
-            "velocity": tuple(map(float, velocity)), "t_offset_ns": int(t_offset),
+        # once is equal and faster, which counts at a dozen labels a frame
+        _set(label, "__dict__", {
+            "track_id": int(track), "class_id": int(cls_id), "center": (float(cx), float(cy), float(cz)),
+            "size": (float(sx), float(sy), float(sz)),
+            "orientation": (float(qx), float(qy), float(qz), float(qw)),
+            "velocity": (float(vx), float(vy), float(vz)), "t_offset_ns": int(t_offset),
             "num_points": int(points), "visible": bool(visible)})
         return label
 

@@ -264,3 +264,15 @@ def test_readers_in_threads_read_what_was_written(written, path_kind):
     with ThreadPoolExecutor(4) as pool:
         results = list(pool.map(read, range(8)))
     assert all(len(got) == len(frames) and all(_same(g, w) for g, w in zip(got, frames)) for got in results)
+
+
+def test_a_label_vector_of_the_wrong_length_does_not_parse():
+    from skyscan.frame import ObjectLabel
+
+    good = {"track_id": 1, "class_id": 1, "center": [1, 2, 3], "size": [1, 1, 1],
+            "orientation": [0, 0, 0, 1], "velocity": [0, 0, 0], "t_offset_ns": 5, "num_points": 2,
+            "visible": True}
+    assert ObjectLabel.from_json(good).center == (1.0, 2.0, 3.0)
+    for key, bad in [("center", [1, 2]), ("orientation", [0, 0, 1]), ("velocity", [0, 0, 0, 0])]:
+        with pytest.raises(ValueError):
+            ObjectLabel.from_json({**good, key: bad})
