@@ -121,6 +121,32 @@ def _template(name: str, sections: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return v, f
 
 
+def _torus(major: float, minor: float, major_sections: int = 24, minor_sections: int = 12):
+    """The vertices (V, 3) and faces (F, 3) of ``trimesh.creation.torus`` (about +z, centred at
+    the origin), bit for bit, without building a Trimesh (~1 ms a torus, most of a primitive's
+    cost): a circle of radius ``minor`` at ``major`` from the axis, revolved in ``major_sections``
+    steps, the vertices ring by ring, each with its circle's ``minor_sections`` points; the faces
+    come from trimesh once (they do not depend on the radii). ``tests/test_meshes_torus.py``
+    compares both over the radii the generator draws."""
+    phi = np.linspace(0, 2 * np.pi, minor_sections + 1)
+    circle = np.column_stack((minor * np.cos(phi), minor * np.sin(phi))) + [major, 0]
+    theta = np.linspace(0, 2 * np.pi, major_sections + 1)
+    c, s = np.cos(theta)[:major_sections, None], np.sin(theta)[:major_sections, None]
+    r, h = circle[:minor_sections, 0], circle[:minor_sections, 1]
+    v = np.column_stack(((c * r).ravel(), (s * r).ravel(), np.tile(h, major_sections)))
+    return v, _torus_faces(major_sections, minor_sections)
+
+
+@lru_cache(maxsize=None)
+def _torus_faces(major_sections: int, minor_sections: int) -> np.ndarray:
+    import trimesh.creation
+
+    f = np.asarray(trimesh.creation.torus(major_radius=1.0, minor_radius=0.3, major_sections=major_sections,
+                                          minor_sections=minor_sections).faces, np.int32)
+    f.setflags(write=False)
+    return f
+
+
 def _rot_z(a: float) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
@@ -205,14 +231,10 @@ def primitive(rng: np.random.Generator, kind: str, size_m: float) -> ObjectMesh:
     elif kind == "torus":
         major = size_m / 2 * 0.7
         minor = major * rng.uniform(0.2, 0.45)
-        import trimesh.creation
-
-        m = trimesh.creation.torus(major_radius=major, minor_radius=minor, major_sections=24,
-                                   minor_sections=12)
-        v = np.asarray(m.vertices)
+        v, faces = _torus(major, minor)
         if rng.random() < 0.5:  # standing on its rim rather than lying flat
             v = v @ _rot_x(np.pi / 2).T
-        b.add(v - [0, 0, v[:, 2].min()], np.asarray(m.faces, np.int32), r)
+        b.add(v - [0, 0, v[:, 2].min()], faces, r)
     else:
         raise ValueError(f"unknown primitive kind {kind!r}; known: {', '.join(PRIMITIVE_KINDS)}")
     return b.build(kind, kind)
