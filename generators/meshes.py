@@ -1,8 +1,9 @@
 """Procedural meshes: trees with gappy canopies, primitives, and multirotor drones (more airframes,
 birds and clutter: ``airframes.py``, ``birds.py``, ``clutter.py``).
 
-Every mesh is built in its own local frame from trimesh's primitives (cached unit shapes, scaled and
-placed with NumPy, so that a scene's meshes cost well under a millisecond each). Ground objects have
+Every mesh is built in its own local frame from trimesh's primitives (unit shapes stored in
+:mod:`.templates`, scaled and placed with NumPy, so that a scene's meshes cost well under a
+millisecond each, and generating needs no trimesh). Ground objects have
 their origin at the centre of their base (z = 0 on the ground); drones at the centre of the body.
 Each face carries a surface reflectivity, drawn from its material's range.
 """
@@ -10,18 +11,16 @@ Each face carries a surface reflectivity, drawn from its material's range.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from skyscan.taxonomy import class_by_name
 
+from .templates import template, torus
+
 if TYPE_CHECKING:
     import trimesh
-
-# trimesh is imported where a mesh is first built, not with this module: importing it costs about
-# 0.4 s, which every CLI command would pay (they read the presets, which read this module)
 
 #: Surface reflectivity ranges (Lambertian albedo at 905 nm) per material.
 REFLECTIVITY: dict[str, tuple[float, float]] = {
@@ -99,52 +98,8 @@ class _Builder:
                           np.concatenate(self.r).astype(np.float32), class_by_name(class_name).id, kind)
 
 
-@lru_cache(maxsize=None)
-def _template(name: str, sections: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Unit shapes from trimesh, base or centre at the origin as each builder needs."""
-    import trimesh.creation
-
-    if name == "box":  # unit cube centred at the origin
-        m = trimesh.creation.box(extents=(1, 1, 1))
-    elif name == "cylinder":  # radius 1, height 1, base at z = 0
-        m = trimesh.creation.cylinder(radius=1.0, height=1.0, sections=sections)
-        m.apply_translation((0, 0, 0.5))
-    elif name == "cone":  # base radius 1 at z = 0, apex at z = 1
-        m = trimesh.creation.cone(radius=1.0, height=1.0, sections=sections)
-    elif name == "sphere":
-        m = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
-    else:
-        raise ValueError(name)
-    v, f = np.asarray(m.vertices, float), np.asarray(m.faces, np.int32)
-    v.setflags(write=False)
-    f.setflags(write=False)
-    return v, f
-
-
-def _torus(major: float, minor: float, major_sections: int = 24, minor_sections: int = 12):
-    """The vertices (V, 3) and faces (F, 3) of ``trimesh.creation.torus`` (about +z, centred at
-    the origin), bit for bit, without building a Trimesh (~1 ms a torus, most of a primitive's
-    cost): a circle of radius ``minor`` at ``major`` from the axis, revolved in ``major_sections``
-    steps, the vertices ring by ring, each with its circle's ``minor_sections`` points; the faces
-    come from trimesh once (they do not depend on the radii). ``tests/test_meshes_torus.py``
-    compares both over the radii the generator draws."""
-    phi = np.linspace(0, 2 * np.pi, minor_sections + 1)
-    circle = np.column_stack((minor * np.cos(phi), minor * np.sin(phi))) + [major, 0]
-    theta = np.linspace(0, 2 * np.pi, major_sections + 1)
-    c, s = np.cos(theta)[:major_sections, None], np.sin(theta)[:major_sections, None]
-    r, h = circle[:minor_sections, 0], circle[:minor_sections, 1]
-    v = np.column_stack(((c * r).ravel(), (s * r).ravel(), np.tile(h, major_sections)))
-    return v, _torus_faces(major_sections, minor_sections)
-
-
-@lru_cache(maxsize=None)
-def _torus_faces(major_sections: int, minor_sections: int) -> np.ndarray:
-    import trimesh.creation
-
-    f = np.asarray(trimesh.creation.torus(major_radius=1.0, minor_radius=0.3, major_sections=major_sections,
-                                          minor_sections=minor_sections).faces, np.int32)
-    f.setflags(write=False)
-    return f
+_template = template  # the builders' name for it
+_torus = torus
 
 
 def _rot_z(a: float) -> np.ndarray:
