@@ -25,9 +25,9 @@ from skyscan.errors import SkyscanError
 
 from ..generators.presets import resolve
 
-#: What a generate run imports before its first scene (trimesh where the first mesh is built).
+#: What a generate run imports before its first scene.
 _STARTUP = ("import skyscan.bench.cli, skyscan.generators.dataset, skyscan.generators.presets, "
-            "trimesh.creation, embreex.rtcore_scene")
+            "embreex.rtcore_scene")
 
 
 def _stats(values: list[float]) -> dict:
