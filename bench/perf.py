@@ -88,7 +88,8 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper", subr
     from ..generators.config import BeamConfig
     from ..generators.dataset import GENERATOR_NAME, SequenceJob, write_job
     from ..generators.presets import resolve
-    from ..generators.raycast import SweepGeometry, embree_device
+    from ..generators.raycast import embree_device
+    from ..generators.sweep import SweepGeometry
     from ..generators.scenarios import build_objects
     from ..generators.sensors import sensor_model, sweep_rays
     from ..generators.sequence import mount_pose

@@ -24,7 +24,8 @@ from skyscan.frame import Frame, ObjectLabel, Points
 from skyscan.rotations import quat_from_matrix, quat_mul, yaw_quat
 
 from .config import GroupConfig, MountConfig
-from .raycast import Hits, SweepGeometry, cast_ground, cast_moving, cast_statics
+from .raycast import Hits, cast_ground, cast_moving, cast_statics
+from .sweep import SweepGeometry
 from .returns import Echoes, footprint_echoes, returns
 from .scenarios import build_objects
 from .scene import SceneObject

@@ -10,7 +10,7 @@ from skyscan.generators.config import SceneConfig
 from skyscan.generators.layout import random_drone
 from skyscan.generators.meshes import REFLECTIVITY
 from skyscan.generators.beam import footprint_pattern
-from skyscan.generators.raycast import SweepGeometry
+from skyscan.generators.sweep import SweepGeometry
 from skyscan.generators.returns import footprint_echoes
 from skyscan.generators.sensors import sensor_model, sweep_rays
 from skyscan.generators.sequence import generate_frames
