@@ -170,7 +170,7 @@ def test_the_mount_pose_is_scipys_rotation_bit_for_bit():
     cfg, _ = resolve("paper")
     g = cfg.groups[0]
     for m in [MountConfig(height_m=3.0), MountConfig(1.8, roll_deg=2.0, pitch_deg=7.5, yaw_deg=-30.0),
-              MountConfig(1.0, pitch_deg=-0.0)]:
+              MountConfig(1.0, pitch_deg=-0.0), MountConfig(2.0, pitch_deg=7.5), MountConfig(2.0, roll_deg=-3.0)]:
         pose = mount_pose(dataclasses.replace(g, sensor=dataclasses.replace(g.sensor, mount=m)))
         ref = Rotation.from_euler("ZYX", [m.yaw_deg, -m.pitch_deg, m.roll_deg], degrees=True).as_matrix()
         assert pose[:3, :3].tobytes() == ref.tobytes()
