@@ -28,6 +28,7 @@ MAGIC = b"\x89MCAP0\r\n"
 _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x02, 0x03, 0x04, 0x05, 0x06
 _OP_CHUNK_INDEX, _OP_STATISTICS, _OP_METADATA, _OP_METADATA_INDEX = 0x08, 0x0B, 0x0C, 0x0D
 _OP_ATTACHMENT, _OP_ATTACHMENT_INDEX, _OP_DATA_END = 0x09, 0x0A, 0x0F
+_OP_HEADER, _OP_MESSAGE_INDEX, _OP_SUMMARY_OFFSET = 0x01, 0x07, 0x0E  # (written, not read)
 _RECORD = struct.Struct("<BQ")  # opcode, content length
 _CHUNK = struct.Struct("<QQQII")  # start time, end time, uncompressed size, crc, compression length
 _MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time

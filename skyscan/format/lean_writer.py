@@ -23,21 +23,12 @@ from typing import BinaryIO
 
 import zstandard
 
-from .lean import MAGIC
+from .lean import (_COUNT, _OP_ATTACHMENT, _OP_ATTACHMENT_INDEX, _OP_CHANNEL, _OP_CHUNK, _OP_CHUNK_INDEX,
+                   _OP_DATA_END, _OP_FOOTER, _OP_HEADER, _OP_MESSAGE, _OP_MESSAGE_INDEX, _OP_METADATA,
+                   _OP_METADATA_INDEX, _OP_SCHEMA, _OP_STATISTICS, _OP_SUMMARY_OFFSET, _RECORD, _U16, _U32,
+                   _U64, MAGIC, crc32)
 
-try:  # the same CRC-32 values as zlib.crc32, ~50x faster
-    from isal.isal_zlib import crc32
-except ImportError:
-    from zlib import crc32
-
-_OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06
-_OP_MESSAGE_INDEX, _OP_CHUNK_INDEX, _OP_ATTACHMENT, _OP_ATTACHMENT_INDEX = 0x07, 0x08, 0x09, 0x0A
-_OP_STATISTICS, _OP_METADATA, _OP_METADATA_INDEX, _OP_SUMMARY_OFFSET, _OP_DATA_END = 0x0B, 0x0C, 0x0D, 0x0E, 0x0F
-_RECORD = struct.Struct("<BQ")  # opcode, content length
-_MESSAGE = struct.Struct("<BQHIQQ")  # record head, channel id, sequence, log time, publish time
-_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
-_TIME_OFFSET = struct.Struct("<QQ")
-_ID_COUNT = struct.Struct("<HQ")
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # record head, channel id, sequence, log time, publish time
 
 _local = threading.local()
 
@@ -162,7 +153,7 @@ class LeanWriter:
         self._chunk_end = max(self._chunk_end, log_time)
         self._chunk_index.setdefault(channel_id, []).extend((log_time, self._chunk_len))
         self._chunk_messages += 1
-        head = _MESSAGE.pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time)
+        head = _MESSAGE_HEAD.pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time, publish_time)
         self._chunk.append(head)
         self._chunk.append(data)
         self._chunk_len += len(head) + len(data)
@@ -222,7 +213,7 @@ class LeanWriter:
         self._close_chunk()
         self._write(_record(_OP_DATA_END, _U32.pack(self._data_crc)))
         summary_start = self._offset
-        counts = b"".join(_ID_COUNT.pack(c, n) for c, n in self._counts.items())
+        counts = b"".join(_COUNT.pack(c, n) for c, n in self._counts.items())
         statistics = _record(_OP_STATISTICS, struct.pack(
             "<QHIIIIQQI", self._messages, len(self._schemas), len(self._channels), len(self._attachments),
             len(self._metadata), len(self._chunk_indexes), self._start_time, self._end_time, len(counts))
