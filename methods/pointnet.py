@@ -19,7 +19,7 @@ import torch
 from torch import nn
 
 from .samples import ClusterBatch
-from .voxnet import ClassifierError, _check_xy, balanced_epoch, deterministic_torch, torch_threads
+from .voxnet import ClassifierError, _check_xy, deterministic_torch, predict_softmax, train_epochs
 
 
 def point_sets(batch: ClusterBatch, points: int = 128, seed: int = 0) -> np.ndarray:
@@ -101,25 +101,10 @@ class PointNetClassifier:
         with deterministic_torch(self.seed, self.threads) as gen:
             net = PointNet()
             opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
-            sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(1, self.epochs))
             xt, yt = torch.from_numpy(X), torch.from_numpy(y)
-            net.train()
-            self.loss_history_ = []
-            for _ in range(self.epochs):
-                idx = balanced_epoch(y, self.negatives_per_positive, rng)
-                total = 0.0
-                for b in range(0, len(idx) - 1, self.batch_size):  # batch norm needs 2+ samples
-                    sel = torch.from_numpy(idx[b:b + self.batch_size])
-                    if len(sel) < 2:
-                        continue
-                    opt.zero_grad()
-                    loss = nn.functional.cross_entropy(net(_rotate_z(xt[sel], gen)), yt[sel])
-                    loss.backward()
-                    opt.step()
-                    total += float(loss.detach()) * len(sel)
-                sched.step()
-                self.loss_history_.append(total / max(1, len(idx)))
-            net.eval()
+            self.loss_history_ = train_epochs(net, opt, xt, yt, y, self.epochs, self.batch_size,
+                                              self.negatives_per_positive, rng,
+                                              lambda xb: _rotate_z(xb, gen), min_batch=2)
         self.net_ = net
         return self
 
@@ -129,7 +114,4 @@ class PointNetClassifier:
         X = np.asarray(X, np.float32)
         if len(X) == 0:
             return np.zeros((0, 2), np.float32)
-        with torch_threads(self.threads), torch.inference_mode():
-            out = [torch.softmax(self.net_(torch.from_numpy(X[i:i + batch_size])), 1)
-                   for i in range(0, len(X), batch_size)]
-        return torch.cat(out).numpy().astype(np.float32)
+        return predict_softmax(self.net_, torch.from_numpy(X), batch_size, self.threads)

@@ -92,6 +92,42 @@ def balanced_epoch(y: np.ndarray, negatives_per_positive: float, rng: np.random.
     return rng.permutation(np.concatenate([pos, neg]))
 
 
+def train_epochs(net: nn.Module, opt: torch.optim.Optimizer, xt: torch.Tensor, yt: torch.Tensor,
+                 y: np.ndarray, epochs: int, batch_size: int, negatives_per_positive: float,
+                 rng: np.random.Generator, transform, min_batch: int = 1) -> list[float]:
+    """Train ``net`` in place for ``epochs`` balanced epochs (:func:`balanced_epoch`) of
+    ``batch_size`` samples, each batch through ``transform`` (augmentation) first and batches
+    smaller than ``min_batch`` skipped (batch norm needs two), with a cosine learning-rate schedule;
+    returns the mean loss of each epoch. Leaves ``net`` in eval mode."""
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(1, epochs))
+    net.train()
+    history = []
+    for _ in range(epochs):
+        idx = balanced_epoch(y, negatives_per_positive, rng)
+        total = 0.0
+        for b in range(0, len(idx), batch_size):
+            sel = torch.from_numpy(idx[b:b + batch_size])
+            if len(sel) < min_batch:
+                continue
+            xb = transform(xt[sel])
+            opt.zero_grad()
+            loss = nn.functional.cross_entropy(net(xb), yt[sel])
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(sel)
+        sched.step()
+        history.append(total / max(1, len(idx)))
+    net.eval()
+    return history
+
+
+def predict_softmax(net: nn.Module, xt: torch.Tensor, batch_size: int, threads: int) -> np.ndarray:
+    """Class probabilities float32 (M, 2) of ``net`` on ``xt``, ``batch_size`` samples at a time."""
+    with torch_threads(threads), torch.inference_mode():
+        out = [torch.softmax(net(xt[i:i + batch_size]), 1) for i in range(0, len(xt), batch_size)]
+    return torch.cat(out).numpy().astype(np.float32)
+
+
 def augment(batch: torch.Tensor, gen: torch.Generator, max_shift: int) -> torch.Tensor:
     """Per sample: a quarter-turn rotation about z (grid axes x, y) and a shift in x, y, z."""
     out = torch.empty_like(batch)
@@ -154,24 +190,10 @@ class VoxNetClassifier:
             opt = (torch.optim.Adam(params, lr=self.lr, weight_decay=self.weight_decay)
                    if self.optimizer == "adam" else
                    torch.optim.SGD(params, lr=self.lr, momentum=0.9, weight_decay=self.weight_decay))
-            sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(1, self.epochs))
             xt, yt = torch.from_numpy(X).unsqueeze(1), torch.from_numpy(y.astype(np.int64))
-            net.train()
-            self.loss_history_ = []
-            for _ in range(self.epochs):
-                idx = balanced_epoch(y, self.negatives_per_positive, rng)
-                total = 0.0
-                for b in range(0, len(idx), self.batch_size):
-                    sel = torch.from_numpy(idx[b:b + self.batch_size])
-                    xb = augment(xt[sel], gen, self.max_shift)
-                    opt.zero_grad()
-                    loss = nn.functional.cross_entropy(net(xb), yt[sel])
-                    loss.backward()
-                    opt.step()
-                    total += float(loss.detach()) * len(sel)
-                sched.step()
-                self.loss_history_.append(total / max(1, len(idx)))
-            net.eval()
+            self.loss_history_ = train_epochs(net, opt, xt, yt, y, self.epochs, self.batch_size,
+                                              self.negatives_per_positive, rng,
+                                              lambda xb: augment(xb, gen, self.max_shift))
         self.net_ = net
         self.size_ = X.shape[1]
         return self
@@ -185,10 +207,7 @@ class VoxNetClassifier:
             return np.zeros((0, 2), np.float32)
         if X.ndim != 4 or X.shape[1:] != (self.size_,) * 3:
             raise ClassifierError(f"grids must be (M, {self.size_}, {self.size_}, {self.size_}), got {X.shape}")
-        with torch_threads(self.threads), torch.inference_mode():
-            out = [torch.softmax(self.net_(torch.from_numpy(X[i:i + batch_size]).unsqueeze(1)), 1)
-                   for i in range(0, len(X), batch_size)]
-        return torch.cat(out).numpy().astype(np.float32)
+        return predict_softmax(self.net_, torch.from_numpy(X).unsqueeze(1), batch_size, self.threads)
 
     def save(self, path: Path, extra: dict | None = None) -> None:
         """A checkpoint: format, parameters, grid size, weights and ``extra`` (plain values only)."""
