@@ -15,6 +15,8 @@ How a tracker composes the stages (each one call, each timed by the caller if it
     scores = det.classify(X)                          # float32 (M,), drone score in [0, 1]
     dets = det.detections(batch, scores)              # skyscan.results.Detections
 
+or the first four at once, timed: ``clusters, batch, scores, t = det.detect_timed(frame)``.
+
 For its correlation search region a tracker rasterises any points with
 :func:`skyscan.methods.voxels.rasterise` / :func:`~skyscan.methods.voxels.smooth` and the same
 :attr:`voxel_config`, so that its templates and this detector's grids agree.
@@ -127,6 +129,14 @@ class DetectionPipeline(MethodBase):
         """Detection-only: nothing per sequence."""
 
     def step(self, frame: Frame) -> FrameResult:
+        clusters, batch, scores, t = self.detect_timed(frame)
+        timings = dict(zip(("segment", "describe", "classify"), np.diff(t).tolist()))
+        return FrameResult(frame.timestamp_ns, clusters.astype(np.int32), self.detections(batch, scores),
+                           timings=timings)
+
+    def detect_timed(self, frame: Frame) -> tuple[np.ndarray, ClusterBatch, np.ndarray, list[float]]:
+        """Segment, describe, classify one frame: (cluster labels, clusters, drone scores, and the
+        ``time.perf_counter()`` before, between and after the three stages)."""
         t = [time.perf_counter()]
         clusters = self.segment(frame)
         t.append(time.perf_counter())
@@ -135,9 +145,7 @@ class DetectionPipeline(MethodBase):
         t.append(time.perf_counter())
         scores = self.classify(X)
         t.append(time.perf_counter())
-        timings = dict(zip(("segment", "describe", "classify"), np.diff(t).tolist()))
-        return FrameResult(frame.timestamp_ns, clusters.astype(np.int32), self.detections(batch, scores),
-                           timings=timings)
+        return clusters, batch, scores, t
 
     def _make_classifier(self):  # pragma: no cover - abstract
         raise NotImplementedError

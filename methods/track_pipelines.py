@@ -150,14 +150,7 @@ class TrackingPipeline(MethodBase):
         if not hasattr(self, "tracker_"):
             raise TrackingError(f"{type(self).__name__}: step before fit")
         det = self.detector_
-        t = [time.perf_counter()]
-        clusters = det.segment(frame)
-        t.append(time.perf_counter())
-        batch = det.clusters(frame, clusters)
-        X = det.describe(batch)
-        t.append(time.perf_counter())
-        scores = det.classify(X)
-        t.append(time.perf_counter())
+        clusters, batch, scores, t = det.detect_timed(frame)
         tracks = self.tracker_.step(frame.timestamp_ns, *world_detections(frame, clusters, batch, scores))
         t.append(time.perf_counter())
         timings = dict(zip(("segment", "describe", "classify", "track"), np.diff(t).tolist()))
