@@ -87,3 +87,33 @@ def test_methods():
     register_test_methods()
     yield
     unregister_test_methods()
+
+
+def resave_mcap(src: Path, dst: Path, *, encoding=None, drop=None, attachments: bool = False,
+                **writer_kwargs) -> None:
+    """Copy the MCAP file ``src`` to ``dst`` with the ``mcap`` package's writer (``writer_kwargs``):
+    its schemas, its channels (message encoding ``encoding(channel)`` where given), its messages
+    but those ``drop(channel, message, all_messages)`` is true for, its metadata, and its
+    attachments with ``attachments``. Tests use it to make files skyscan did not write."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out, **writer_kwargs)
+        w.start()
+        for schema in summary.schemas.values():
+            w.register_schema(schema.name, schema.encoding, schema.data)
+        for ch in summary.channels.values():
+            w.register_channel(ch.topic, encoding(ch) if encoding else ch.message_encoding, ch.schema_id)
+        msgs = list(reader.iter_messages())
+        for _, ch, m in msgs:
+            if not (drop and drop(ch, m, msgs)):
+                w.add_message(ch.id, m.log_time, m.data, m.publish_time)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        if attachments:
+            for a in reader.iter_attachments():
+                w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
+        w.finish()

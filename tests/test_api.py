@@ -7,15 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
-from mcap.writer import CompressionType, IndexType, Writer
+from mcap.writer import CompressionType, IndexType
 
 import skyscan
 from skyscan.errors import FormatError, ManifestError, NotMcapError
 from skyscan.format import SequenceReader
 from skyscan.format import index as index_mod
 
-from conftest import make_frames, write_dataset
+from conftest import make_frames, resave_mcap, write_dataset
 
 BIG = 60_000  # points per frame: 1.7 MB, so a 4 MiB chunk holds two or three frames and some straddle
 
@@ -65,21 +64,8 @@ def test_fetching_a_frame_decompresses_only_its_chunks(big: Path, monkeypatch):
 def test_file_without_message_indexes_is_indexed_by_one_pass(tmp_path: Path, big: Path):
     src = big / "sequences" / "seq000.mcap"
     dst = tmp_path / "noindex.mcap"
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        w = Writer(out, compression=CompressionType.ZSTD, chunk_size=4 * 1024 * 1024,
-                   index_types=IndexType.ALL & ~IndexType.MESSAGE)
-        w.start()
-        for s in summary.schemas.values():
-            w.register_schema(s.name, s.encoding, s.data)
-        for ch in summary.channels.values():
-            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
-        for _, ch, m in reader.iter_messages():
-            w.add_message(ch.id, m.log_time, m.data, m.publish_time)
-        for meta in reader.iter_metadata():
-            w.add_metadata(meta.name, meta.metadata)
-        w.finish()
+    resave_mcap(src, dst, compression=CompressionType.ZSTD, chunk_size=4 * 1024 * 1024,
+                index_types=IndexType.ALL & ~IndexType.MESSAGE)
     want = list(SequenceReader(src))
     with skyscan.open(dst) as seq:
         assert not any(seq.reader._summary.message_indexes.values())

@@ -9,8 +9,6 @@ from pathlib import Path
 
 import numpy as np
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
-from mcap.reader import make_reader
-from mcap.writer import Writer
 from scipy.spatial.transform import Rotation
 
 from skyscan.format import SequenceReader, validate_dataset, write_sequence
@@ -18,7 +16,7 @@ from skyscan.format.codec import decode_tf, encode_tf
 from skyscan.frame import Frame
 from skyscan.generators.sequence import generate_frames
 
-from conftest import make_frames, make_info
+from conftest import make_frames, make_info, resave_mcap
 from scenes import group
 
 
@@ -67,25 +65,10 @@ def test_a_tilted_mount_puts_the_ground_at_z_0_through_the_file(tmp_path: Path):
 
 
 def _resave_without_last(src: Path, dst: Path, topic: str) -> None:
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        w = Writer(out)
-        w.start()
-        for schema in summary.schemas.values():
-            w.register_schema(schema.name, schema.encoding, schema.data)
-        for ch in summary.channels.values():
-            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
-        msgs = list(reader.iter_messages())
-        last = max(m.log_time for _, c, m in msgs if c.topic == topic)
-        for _, ch, m in msgs:
-            if not (ch.topic == topic and m.log_time == last):
-                w.add_message(ch.id, m.log_time, m.data, m.publish_time)
-        for meta in reader.iter_metadata():
-            w.add_metadata(meta.name, meta.metadata)
-        for a in reader.iter_attachments():
-            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
-        w.finish()
+    def last_on_topic(ch, m, msgs) -> bool:
+        return ch.topic == topic and m.log_time == max(x.log_time for _, c, x in msgs if c.topic == topic)
+
+    resave_mcap(src, dst, drop=last_on_topic, attachments=True)
 
 
 def test_validate_reports_a_topic_with_fewer_messages(dataset: Path):

@@ -16,7 +16,7 @@ from mcap_protobuf.decoder import DecoderFactory
 from skyscan.format import Dataset, SequenceReader, validate_dataset
 from skyscan.frame import POINT_FIELDS
 
-from conftest import make_frames
+from conftest import make_frames, resave_mcap
 
 
 def test_round_trip_field_by_field(dataset: Path):
@@ -164,24 +164,11 @@ def test_rotation_helpers_agree_with_scipy():
 @pytest.mark.parametrize("compression, chunked", [("lz4", True), ("none", True), ("none", False)])
 def test_files_rewritten_by_other_tools_still_read(tmp_path: Path, dataset: Path, compression, chunked):
     """A sequence re-saved with other chunking or compression reads back the same frames."""
-    from mcap.writer import CompressionType, Writer
+    from mcap.writer import CompressionType
 
     src = dataset / "sequences" / "seq000.mcap"
     dst = tmp_path / "resaved.mcap"
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        w = Writer(out, compression=CompressionType[compression.upper()], use_chunking=chunked)
-        w.start()
-        for schema in summary.schemas.values():
-            w.register_schema(schema.name, schema.encoding, schema.data)
-        for ch in summary.channels.values():
-            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
-        for _, ch, m in reader.iter_messages():
-            w.add_message(ch.id, m.log_time, m.data, m.publish_time)
-        for meta in reader.iter_metadata():
-            w.add_metadata(meta.name, meta.metadata)
-        w.finish()
+    resave_mcap(src, dst, compression=CompressionType[compression.upper()], use_chunking=chunked)
     got, want = list(SequenceReader(dst)), list(SequenceReader(src))
     assert len(got) == len(want) == 3
     for g, w_ in zip(got, want, strict=True):

@@ -16,7 +16,7 @@ from mcap.writer import CompressionType, Writer
 from skyscan.errors import CorruptFileError, FormatError, ManifestError, SchemaError
 from skyscan.format import Dataset, SequenceReader, validate_dataset
 
-from conftest import make_frames
+from conftest import make_frames, resave_mcap
 
 
 def _resave(src: Path, dst: Path, compression: str = "none", replace=None) -> None:
@@ -166,23 +166,8 @@ def test_a_ros2_bag_with_the_same_topic_names_is_refused_in_one_line(tmp_path: P
 def test_the_right_schema_name_with_another_message_encoding_is_refused(tmp_path: Path, dataset: Path):
     src = dataset / "sequences" / "seq000.mcap"
     dst = tmp_path / "cbor.mcap"
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        reader = make_reader(f)
-        summary = reader.get_summary()
-        w = Writer(out)
-        w.start()
-        for schema in summary.schemas.values():
-            w.register_schema(schema.name, schema.encoding, schema.data)
-        for ch in summary.channels.values():
-            enc = "cbor" if ch.topic == "/labels/objects" else ch.message_encoding
-            w.register_channel(ch.topic, enc, ch.schema_id)
-        for _, ch, m in reader.iter_messages():
-            w.add_message(ch.id, m.log_time, m.data, m.publish_time)
-        for meta in reader.iter_metadata():
-            w.add_metadata(meta.name, meta.metadata)
-        for a in reader.iter_attachments():
-            w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
-        w.finish()
+    resave_mcap(src, dst, encoding=lambda ch: "cbor" if ch.topic == "/labels/objects" else ch.message_encoding,
+                attachments=True)
     with pytest.raises(SchemaError, match=r"cbor.mcap: topic /labels/objects .* messages in 'cbor'"):
         SequenceReader(dst)
 
