@@ -12,7 +12,7 @@ from skyscan.taxonomy import DRONE_ID
 from . import airframes, meshes
 from .config import SceneConfig
 from .meshes import ObjectMesh
-from .scene import Body, SceneObject, box_corners, yaw_matrices
+from .scene import Body, SceneObject, box_corners, placed_bounds, yaw_matrices
 from .trajectories import static
 
 
@@ -145,9 +145,7 @@ def boxes_over_time(obj: SceneObject, times: np.ndarray) -> np.ndarray:
 def static_bounds(corners: np.ndarray, position: tuple[float, float, float], yaw: float) -> np.ndarray:
     """(2, 3) world bounds of a still object's box ``corners`` (8, 3, local, scaled) placed at
     ``position`` turned by ``yaw``: :meth:`SceneObject.world_bounds` without making the object."""
-    pts = np.einsum("nij,kj->nki", yaw_matrices(np.array([yaw])), corners) + np.asarray(position)[None, None, :]
-    pts = pts.reshape(-1, 3)
-    return np.stack([pts.min(axis=0), pts.max(axis=0)])
+    return placed_bounds(corners, yaw_matrices(np.array([yaw])), np.asarray(position, float)[None])
 
 
 def keeps_clear(a: np.ndarray, b: np.ndarray, margin: float) -> bool:

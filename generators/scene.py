@@ -97,11 +97,8 @@ class SceneObject:
 
     def world_bounds(self, t: float | np.ndarray = 0.0) -> np.ndarray:
         """(2, 3) world axis-aligned bounds over the instants ``t`` (the swept bounds if several)."""
-        corners = box_corners(self.scale * self.mesh.bounds)
         R, c = self.pose(np.atleast_1d(t))
-        pts = np.einsum("nij,kj->nki", R, corners) + c[:, None, :]
-        pts = pts.reshape(-1, 3)
-        return np.stack([pts.min(axis=0), pts.max(axis=0)])
+        return placed_bounds(box_corners(self.scale * self.mesh.bounds), R, c)
 
     def world_corners(self, t: float = 0.0) -> np.ndarray:
         """(8, 3) world corners at time t of the box that holds the mesh (its local bounds)."""
@@ -143,6 +140,14 @@ _CORNER_ROWS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 
 def box_corners(bounds: np.ndarray) -> np.ndarray:
     """(8, 3) corners of (2, 3) bounds, x slowest, z fastest."""
     return np.asarray(bounds, float)[_CORNER_ROWS, (0, 1, 2)]
+
+
+def placed_bounds(corners: np.ndarray, R: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(2, 3) world axis-aligned bounds of local box ``corners`` (8, 3) placed by each of the
+    rotations R (N, 3, 3) and translations c (N, 3)."""
+    pts = np.einsum("nij,kj->nki", R, corners) + c[:, None, :]
+    pts = pts.reshape(-1, 3)
+    return np.stack([pts.min(axis=0), pts.max(axis=0)])
 
 
 def boxes_overlap(a: np.ndarray, b: np.ndarray, margin: float) -> bool:
