@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from skyscan.errors import NotAvailableError
+from skyscan.errors import ConfigError, NotAvailableError
 
 
 def _times(fn, repeat: int) -> list[float]:
@@ -478,6 +478,10 @@ def _print(title: str, rows: dict) -> None:
 
 
 def run_perf(args: argparse.Namespace) -> int:
+    for flag, value, least in (("--repeat", args.repeat, 1), ("--scans", args.scans, 1),
+                               ("--subrays", getattr(args, "subrays", 0), 0)):
+        if value is not None and value < least:
+            raise ConfigError(f"perf {args.what}: {flag} must be >= {least}, got {value}")
     if args.what == "generate":
         res = perf_generate(scans=args.scans or 300, repeat=args.repeat, preset=args.preset or "paper",
                             subrays=getattr(args, "subrays", 0))

@@ -109,6 +109,25 @@ def test_bad_command_line_is_one_line_and_writes_nothing(tmp_path: Path, capsys,
     assert _tree(out.parent) == before
 
 
+PERF_CASES = [
+    (["generate", "--scans", "-5"], "perf generate: --scans must be >= 1, got -5"),
+    (["generate", "--repeat", "0"], "perf generate: --repeat must be >= 1, got 0"),
+    (["generate", "--subrays", "-3"], "perf generate: --subrays must be >= 0, got -3"),
+    (["generate", "--preset", "bogus"], "unknown preset 'bogus'"),
+    (["io", "--repeat", "0"], "perf io: --repeat must be >= 1, got 0"),
+    (["workers", "--workers", "1"], "--workers must be >= 2, got 1"),
+    (["workers", "--repeat", "-1"], "perf workers: --repeat must be >= 1, got -1"),
+    (["workers", "--preset", "bogus"], "unknown preset 'bogus'"),
+]
+
+
+@pytest.mark.parametrize("args, fragment", PERF_CASES, ids=[" ".join(c[0]) for c in PERF_CASES])
+def test_bad_perf_flags_are_one_line(capsys, args, fragment):
+    assert main(["perf", *args]) == 1
+    line = _one_line(capsys)
+    assert line.startswith("skyscan perf: error: ") and fragment in line, line
+
+
 MANIFEST_CASES = [
     ("seed abc", lambda d: d.update(seed="abc"), "dataset.yaml: seed must be an integer, got str 'abc'"),
     ("frames many", lambda d: d["sequences"][0].update(frames="many"),
