@@ -171,27 +171,22 @@ def run(protocol: str, dataset: Path, out: Path, method_names: list[str], params
                        "drones": int(y.sum()), "describe_s": t_desc, "splits": []}
         boots = []
         if protocol in ("paper", "ablation"):
-            for i, (train, test) in enumerate(_draws(len(y), shuffles, seed)):
-                method = create(name, {**p, "seed": seed + i})
-                res, b = _evaluate_split(method, X, pool, train, test, boot, seed + i)
-                entry["splits"].append(res)
-                boots.append(b)
-                log(f"  {label} shuffle {i}: ROC-AUC {res['roc_auc']:.4f} PR-AUC {res['pr_auc']:.4f} "
-                    f"TPR@1%FPR {res['tpr_at_1pct_fpr']:.3f} train {res['train_s']:.1f} s")
+            runs = [(f"shuffle {i}", train, test) for i, (train, test) in enumerate(_draws(len(y), shuffles, seed))]
         elif protocol == "held-out":
             train = np.flatnonzero(pool.split == "train")
             test = np.flatnonzero(pool.split == "test")
             if not (detection.both_classes(y[train]) and detection.both_classes(y[test])):
                 raise ProtocolError(f"{dataset}: held-out needs drones and non-drones in both splits")
-            for i in range(repeats):
-                method = create(name, {**p, "seed": seed + i})
-                res, b = _evaluate_split(method, X, pool, train, test, boot, seed + i)
-                entry["splits"].append(res)
-                boots.append(b)
-                log(f"  {label} seed {seed + i}: ROC-AUC {res['roc_auc']:.4f} PR-AUC {res['pr_auc']:.4f} "
-                    f"TPR@1%FPR {res['tpr_at_1pct_fpr']:.3f} train {res['train_s']:.1f} s")
+            runs = [(f"seed {seed + i}", train, test) for i in range(repeats)]
         else:
             raise ProtocolError(f"unknown protocol {protocol!r}; known: paper, held-out, ablation")
+        for i, (tag, train, test) in enumerate(runs):
+            method = create(name, {**p, "seed": seed + i})
+            res, b = _evaluate_split(method, X, pool, train, test, boot, seed + i)
+            entry["splits"].append(res)
+            boots.append(b)
+            log(f"  {label} {tag}: ROC-AUC {res['roc_auc']:.4f} PR-AUC {res['pr_auc']:.4f} "
+                f"TPR@1%FPR {res['tpr_at_1pct_fpr']:.3f} train {res['train_s']:.1f} s")
         entry["summary"] = detection.aggregate(entry["splits"], np.array(boots))
         results["methods"][label] = entry
         _write(out, results, complete=False)  # what is done so far, marked incomplete
