@@ -19,12 +19,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import statistics
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from .perf import spread
 
 
 def _generate(root: Path) -> Path:
@@ -37,9 +38,6 @@ def _generate(root: Path) -> Path:
     generate_dataset(cfg, root, preset=preset, workers=1)
     return root
 
-
-def _stats(xs: list[float]) -> dict:
-    return {"min": min(xs), "median": statistics.median(xs), "max": max(xs)}
 
 
 def random_access(root: Path, frames: list[int], repeat: int) -> dict:
@@ -61,9 +59,9 @@ def random_access(root: Path, frames: list[int], repeat: int) -> dict:
             t2 = time.perf_counter()
             out[i]["index"].append(t1 - t0)
             out[i]["stream"].append(t2 - t1)
-    return {i: {"index_ms": _stats([1e3 * x for x in v["index"]]),
-                "stream_ms": _stats([1e3 * x for x in v["stream"]]),
-                "ratio_stream_over_index": _stats([s / x for s, x in zip(v["stream"], v["index"])])}
+    return {i: {"index_ms": spread([1e3 * x for x in v["index"]]),
+                "stream_ms": spread([1e3 * x for x in v["stream"]]),
+                "ratio_stream_over_index": spread([s / x for s, x in zip(v["stream"], v["index"])])}
             for i, v in out.items()}
 
 
@@ -105,7 +103,7 @@ def throughput(root: Path, repeat: int) -> dict:
             key = f"DataLoader, {w}" if isinstance(w, str) else f"DataLoader, {w} workers"
             runs[key].append(n / (time.perf_counter() - t0))
     ref = runs["plain reader"]
-    out = {k: {"frames_per_s": _stats(v), "ratio_to_plain": _stats([a / b for a, b in zip(v, ref)])}
+    out = {k: {"frames_per_s": spread(v), "ratio_to_plain": spread([a / b for a, b in zip(v, ref)])}
            for k, v in runs.items()}
     out["first epoch s"] = {f"{w} workers": t for w, t in startup.items() if not isinstance(w, str)}
     return out

@@ -50,7 +50,8 @@ def _best(fn, repeat: int) -> float:
     return min(_times(fn, repeat))
 
 
-def _stats(values) -> dict:
+def spread(values) -> dict:
+    """min / median / max of repeated measurements (every perf figure is reported so)."""
     v = np.asarray(values, float)
     return {"min": float(v.min()), "median": float(np.median(v)), "max": float(v.max())}
 
@@ -145,10 +146,10 @@ def perf_generate(scans: int = 300, repeat: int = 3, preset: str = "paper", subr
                 bare_cpu.append(sides["bare"][1])
                 ratios.append(sides["bare"][0] / sides["gen"][0])
         mb = sum((Path(tmp) / "r0" / j.path.name).stat().st_size for j in jobs) / 1e6
-    ms = lambda v: {k: 1e3 * x for k, x in _stats(v).items()}  # noqa: E731
+    ms = lambda v: {k: 1e3 * x for k, x in spread(v).items()}  # noqa: E731
     return {
         "preset": preset, "scans": scans, "repeat": repeat, "rays_per_scan": len(dirs), "subrays": subrays,
-        "blas_threads": 1, "ratio": _stats(ratios),
+        "blas_threads": 1, "ratio": spread(ratios),
         "generator_ms_per_scan": ms(gen_wall), "bare_embree_ms_per_scan": ms(bare_wall),
         "generator_cores": float(np.sum(gen_cpu) / np.sum(gen_wall)),
         "bare_embree_cores": float(np.sum(bare_cpu) / np.sum(bare_wall)),
@@ -275,11 +276,11 @@ def perf_io(dataset: Path | None = None, repeat: int = 5) -> dict:
         "dataset": str(dataset), "sequences": len(paths), "frames": frames, "points": points,
         "file_mb": size / 1e6, "payload_mb": payload / 1e6, "compression": "zstd chunks (4 MiB)",
         "bytes_per_frame": size / frames, "bytes_per_point": size / max(points, 1), "repeats": repeat,
-        "ratio_vs_mcap": _stats(vs_mcap), "ratio_vs_zstd_floor": _stats(vs_floor),
+        "ratio_vs_mcap": spread(vs_mcap), "ratio_vs_zstd_floor": spread(vs_floor),
         "mcap_frames_per_s": frames / tot["mcap"], "skyscan_frames_per_s": frames / tot["skyscan"],
         "zstd_floor_frames_per_s": frames / tot["zstd_floor"],
         "skyscan_mb_per_s": size / 1e6 / tot["skyscan"],
-        "open_us": {k: 1e6 * v for k, v in _stats(wall["open"]).items()},
+        "open_us": {k: 1e6 * v for k, v in spread(wall["open"]).items()},
         "cores": {k: float(np.sum(cpu[k]) / np.sum(wall[k])) for k in names},
         "load_average": list(os.getloadavg()),
     }

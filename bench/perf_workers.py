@@ -24,14 +24,12 @@ from pathlib import Path
 from skyscan.errors import SkyscanError
 
 from ..generators.presets import resolve
+from .perf import spread
 
 #: What a generate run imports before its first scene.
 _STARTUP = ("import skyscan.bench.cli, skyscan.generators.dataset, skyscan.generators.presets, "
             "embreex.rtcore_scene")
 
-
-def _stats(values: list[float]) -> dict:
-    return {"min": min(values), "median": statistics.median(values), "max": max(values)}
 
 
 def _run(cmd: list[str]) -> tuple[float, float]:
@@ -73,10 +71,10 @@ def perf_workers(preset: str = "paper", workers: int = 2, repeat: int = 3) -> di
     # Amdahl: the start-up is paid once; the rest, at best, splits evenly over the workers
     bound = t1 / (s + (t1 - s) / workers)
     return {
-        "preset": preset, "workers": workers, "repeat": repeat, "speedup": _stats(speedup),
-        "wall_s": {str(k): _stats(v) for k, v in wall.items()},
-        "cpu_s": {str(k): _stats(v) for k, v in cpu.items()},
-        "startup_s": _stats(startup),
+        "preset": preset, "workers": workers, "repeat": repeat, "speedup": spread(speedup),
+        "wall_s": {str(k): spread(v) for k, v in wall.items()},
+        "cpu_s": {str(k): spread(v) for k, v in cpu.items()},
+        "startup_s": spread(startup),
         "speedup_bound_from_startup": bound,
         "load_average": list(os.getloadavg()),
     }
