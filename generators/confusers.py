@@ -17,7 +17,7 @@ from skyscan.taxonomy import class_by_name
 
 from . import birds, clutter
 from .config import ConfuserConfig, SceneConfig
-from .scene import SceneObject, boxes_overlap, yaw_matrices
+from .scene import _CORNER_ROWS, SceneObject, box_corners, yaw_matrices
 from .trajectories import Segment, Trajectory, linear, static
 
 _TREE_ID = class_by_name("tree").id
@@ -29,30 +29,43 @@ def _count(rng: np.random.Generator, lo_hi: tuple[int, int]) -> int:
 
 def bounds_at(obj: SceneObject, times: np.ndarray) -> np.ndarray:
     """(T, 2, 3) world axis-aligned bounds of ``obj`` with its parts at each of ``times`` (s);
-    (1, 2, 3) for an object that does not move."""
-    times = np.atleast_1d(times) if obj.moving else np.zeros(1)
-    out = np.empty((len(times), 2, 3))
-    for k, t in enumerate(times):
-        lo, hi = obj.scale * obj.local_bounds(t)
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        pos, yaw, _ = obj.trajectory.state([t])
-        pts = corners @ yaw_matrices(yaw)[0].T + pos[0]
-        out[k] = pts.min(axis=0), pts.max(axis=0)
-    return out
+    (1, 2, 3) for an object that does not move.
+
+    All instants at once: the pose and the parts' joints are evaluated over ``times`` in one call
+    each (the same element-wise arithmetic as one instant at a time, so the same bounds), and the
+    box corners are placed by one stacked product of the per-instant matrices."""
+    times = np.atleast_1d(np.asarray(times, float)) if obj.moving else np.zeros(1)
+    lo_hi = obj.scale * _local_bounds(obj, times)  # (T, 2, 3)
+    corners = lo_hi[:, _CORNER_ROWS, (0, 1, 2)]  # (T, 8, 3), x slowest
+    pos, yaw, _ = obj.trajectory.state(times)
+    pts = np.matmul(corners, np.transpose(yaw_matrices(yaw), (0, 2, 1))) + pos[:, None, :]
+    return np.stack([pts.min(axis=1), pts.max(axis=1)], axis=1)
 
 
-def _clear(candidate: list[SceneObject], taken: list[np.ndarray], times: np.ndarray, margin: float) -> bool:
-    """Whether the labelled objects of ``candidate`` keep ``margin`` from every bound in ``taken``
-    (each (T, 2, 3) or (1, 2, 3) for a static one) at every instant."""
-    for obj in candidate:
-        if not obj.labelled:
-            continue
-        mine = bounds_at(obj, times)
-        for other in taken:
-            n = max(len(mine), len(other))
-            a = np.broadcast_to(mine, (n, 2, 3))
-            b = np.broadcast_to(other, (n, 2, 3))
-            if any(boxes_overlap(a[k], b[k], margin) for k in range(n)):
+def _local_bounds(obj: SceneObject, times: np.ndarray) -> np.ndarray:
+    """(T, 2, 3) :meth:`SceneObject.local_bounds` at each of ``times``."""
+    if not obj.parts:
+        return np.broadcast_to(obj.mesh.bounds, (len(times), 2, 3))
+    pts = [np.broadcast_to(box_corners(obj.mesh.bounds), (len(times), 8, 3))]
+    for p in obj.parts:
+        Rj, cj = p.joint.local_pose(times)
+        pts.append(np.matmul(box_corners(p.mesh.bounds), np.transpose(Rj, (0, 2, 1))) + cj[:, None, :])
+    pts = np.concatenate(pts, axis=1)
+    return np.stack([pts.min(axis=1), pts.max(axis=1)], axis=1)
+
+
+def _clear(mine: list[np.ndarray], taken: list[np.ndarray], margin: float) -> bool:
+    """Whether the bounds ``mine`` (of a candidate's labelled objects) keep ``margin`` from every
+    bound in ``taken`` at every instant (each (T, 2, 3), or (1, 2, 3) for a static object):
+    :func:`.scene.boxes_overlap` for every pair and instant at once."""
+    if not taken:
+        return True
+    still = [b[0] for b in taken if len(b) == 1]
+    moving = [b for b in taken if len(b) > 1]
+    groups = ([np.stack(still)[:, None]] if still else []) + ([np.stack(moving)] if moving else [])
+    for a in mine:  # (T, 2, 3) or (1, 2, 3), against (K, T or 1, 2, 3): broadcast over instants
+        for b in groups:
+            if (np.all(a[:, 0] - margin < b[:, :, 1], axis=-1) & np.all(b[:, :, 0] - margin < a[:, 1], axis=-1)).any():
                 return False
     return True
 
@@ -164,9 +177,10 @@ def confuser_objects(rng: np.random.Generator, cfg: SceneConfig, existing: list[
                     continue
                 objs = make(rng, c, xy, track, duration_s)
                 obstacles = [b for _, b in placed]
-            if _clear(objs, obstacles, times, cfg.margin_m):
+            mine = [(o, bounds_at(o, times)) for o in objs if o.labelled]
+            if _clear([b for _, b in mine], obstacles, cfg.margin_m):
                 out += objs
-                placed += [(o, bounds_at(o, times)) for o in objs if o.labelled]
+                placed += mine
                 track = max(o.track_id for o in objs) + 1
                 break
         else:

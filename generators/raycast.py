@@ -88,11 +88,16 @@ class EmbreeMesh:
 
     def __init__(self, mesh: ObjectMesh):
         self.scene = rtcore_scene.EmbreeScene(embree_device())
-        # the indexed buffers: the same float32 triangles in the same order (so the same BVH and
-        # hits), about half embreex's per-triangle copying cost of the unindexed path
-        TriangleMesh(self.scene, np.ascontiguousarray(mesh.vertices, np.float32),
-                     np.ascontiguousarray(mesh.faces, np.int32))
         v, f = mesh.vertices, mesh.faces
+        # the same float32 triangles in the same order either way (so the same BVH and hits), by
+        # whichever of embreex's copying loops costs less: it reads every element through Python,
+        # so the indexed buffers (3 V + 6 F reads) cost about half the flat ones (9 F) where
+        # vertices are shared, and more where they are not (a tree's leaves: V = 3 F)
+        v32 = np.ascontiguousarray(v, np.float32)
+        if len(v) > 2 * len(f):
+            TriangleMesh(self.scene, v32[f])
+        else:
+            TriangleMesh(self.scene, v32, np.ascontiguousarray(f, np.int32))
         a = v[f[:, 0]]
         e1, e2 = v[f[:, 1]] - a, v[f[:, 2]] - a
         n = np.empty_like(e1)  # e1 x e2, written out (np.cross's own arithmetic, without its overhead)
@@ -195,7 +200,7 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     parts) is cast the same way.
     """
     L = sweep.rays.lasers * sweep.fan  # what is cast per firing step
-    R, pos = obj.pose(step_times_s)
+    pos, rotations = obj.pose_at_steps(step_times_s)  # a rotation only where a ray may hit
     w = pos - sweep.origin  # (S, 3) sensor -> object centre at each step
     r = obj.radius
     # a step's rays can meet the sphere only if its fan of lasers comes within the sphere's
@@ -214,7 +219,8 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     if not len(c_idx):
         return
     s_idx = steps[c_idx]
-    Rt = np.transpose(R[s_idx], (0, 2, 1)) / obj.scale  # local <- world, per candidate ray
+    hit_steps, back = np.unique(s_idx, return_inverse=True)
+    Rt = np.transpose(rotations(hit_steps)[back], (0, 2, 1)) / obj.scale  # local <- world, per candidate ray
     o_local = np.einsum("nij,nj->ni", Rt, sweep.origin - pos[s_idx]).astype(np.float32)
     d_local = np.einsum("nij,nj->ni", Rt, d[c_idx, l_idx]).astype(np.float32)
     em = embree_mesh(obj.mesh)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from collections.abc import Callable
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -90,6 +91,19 @@ class SceneObject:
             return np.broadcast_to(R, (n, 3, 3)), np.broadcast_to(c, (n, 3))
         pos, yaw, _ = self.trajectory.state(t)
         return yaw_matrices(yaw), pos
+
+    def pose_at_steps(self, t: np.ndarray) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+        """The translations (N, 3) at times ``t``, and a function giving the rotations at the rows
+        ``k`` of ``t`` only: ``pose(t)`` for a caller that needs every position (to cull) but the
+        rotations of a few instants (those whose rays can hit); the same numbers as ``pose(t)``."""
+        if self.joint is None:
+            R, c = self.pose(t)
+            return c, lambda k: R[k]
+        pos, yaw, _ = self.trajectory.state(t)
+        Rz = yaw_matrices(yaw)
+        _, cj = self.joint.local_pose(np.atleast_1d(np.asarray(t, float)))
+        t = np.atleast_1d(np.asarray(t, float))
+        return pos + self.scale * np.einsum("nij,nj->ni", Rz, cj), lambda k: Rz[k] @ self.joint.local_pose(t[k])[0]
 
     def world_vertices(self, t: float = 0.0) -> np.ndarray:
         R, c = self.pose([t])

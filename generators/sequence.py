@@ -139,8 +139,10 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
             cast_ground(hits, sweep, cast_limit)
         for h in static_hits:
             h.apply(hits)
+        step_t = t0 + step_offsets_s
+        step_t.setflags(write=False)  # one array for every mover: a bird's parts share its pose
         for o in movers:
-            cast_moving(hits, o, sweep, t0 + step_offsets_s, cast_limit)
+            cast_moving(hits, o, sweep, step_t, cast_limit)
         if sweep.fan == 1:
             ray = np.flatnonzero(np.isfinite(hits.t))
             t, strength = hits.t[ray], hits.reflectivity[ray] * hits.cos_incidence[ray]

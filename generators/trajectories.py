@@ -89,6 +89,7 @@ class Trajectory:
             t0 += T
         object.__setattr__(self, "_starts", np.array(starts))
         object.__setattr__(self, "_states", states)
+        object.__setattr__(self, "_memo", None)
 
     @property
     def is_static(self) -> bool:
@@ -105,8 +106,9 @@ class Trajectory:
         pos = np.empty((t.size, 3))
         psi_t = np.empty(t.size)
         vel = np.empty((t.size, 3))
-        for i in np.unique(idx):
-            m = idx == i
+        one = idx.min() == idx.max()  # all in one segment (a sweep mostly is): no masks needed
+        for i in (idx[:1] if one else np.unique(idx)):
+            m = slice(None) if one else idx == i
             p0, psi0, s0, vz0, seg = self._states[i]
             # before t = 0 (there is no segment yet) extrapolate the initial velocity backwards
             a, w, az = (0.0, 0.0, 0.0) if np.isinf(seg.duration_s) else (
@@ -138,7 +140,20 @@ class Trajectory:
         return self._eval(t)[2]
 
     def state(self, t):
-        """(position (N, 3), yaw (N,), velocity (N, 3)) at times t."""
+        """(position (N, 3), yaw (N,), velocity (N, 3)) at times t.
+
+        For a read-only array ``t`` (a sweep's firing times, asked for by every part of a bird) the
+        last result is kept and handed out again, read-only, while ``t`` is the same array.
+        """
+        if isinstance(t, np.ndarray) and not t.flags.writeable:
+            memo = self._memo
+            if memo is not None and memo[0] is t:
+                return memo[1]
+            out = self._eval(t)
+            for a in out:
+                a.setflags(write=False)
+            object.__setattr__(self, "_memo", (t, out))
+            return out
         return self._eval(t)
 
 
