@@ -25,7 +25,7 @@ from skyscan.taxonomy import class_by_name
 
 from .meshes import ObjectMesh
 from .scene import SceneObject
-from .sweep import SweepGeometry, step_fans
+from .sweep import SweepGeometry, rays_near_sphere, step_fans
 
 GROUND_REFLECTIVITY = 0.2
 GROUND_CLASS = class_by_name("ground").id
@@ -211,18 +211,20 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     steps = np.flatnonzero((dist <= r) | (np.einsum("sj,sj->s", mean, w) >= dist * np.cos(np.minimum(reach, np.pi))))
     if not len(steps):
         return
-    d = sweep.cast_directions.reshape(len(step_times_s), L, 3)[steps]  # every sub-ray is tested
+    d = sweep.cast_directions.reshape(len(step_times_s), L, 3)  # every sub-ray is tested
     ws = w[steps]
-    along = np.einsum("slj,sj->sl", d, ws)
-    perp2 = np.einsum("sj,sj->s", ws, ws)[:, None] - along**2
-    c_idx, l_idx = np.nonzero((along > -r) & (perp2 < r * r))
+    k, col = rays_near_sphere(sweep, steps, ws, dist[steps], r)  # the rays of its elevation band
+    along = np.einsum("nj,nj->n", d[steps[k], col], ws[k])
+    perp2 = np.einsum("sj,sj->s", ws, ws)[k] - along**2
+    near = (along > -r) & (perp2 < r * r)
+    c_idx, l_idx = k[near], col[near]
     if not len(c_idx):
         return
     s_idx = steps[c_idx]
     hit_steps, back = np.unique(s_idx, return_inverse=True)
     Rt = np.transpose(rotations(hit_steps)[back], (0, 2, 1)) / obj.scale  # local <- world, per candidate ray
     o_local = np.einsum("nij,nj->ni", Rt, sweep.origin - pos[s_idx]).astype(np.float32)
-    d_local = np.einsum("nij,nj->ni", Rt, d[c_idx, l_idx]).astype(np.float32)
+    d_local = np.einsum("nij,nj->ni", Rt, d[s_idx, l_idx]).astype(np.float32)
     em = embree_mesh(obj.mesh)
     sub, t, face = em.cast(o_local, d_local, max_t)
     if len(sub):

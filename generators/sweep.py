@@ -196,3 +196,59 @@ def step_fans(sweep: SweepGeometry) -> tuple[np.ndarray, np.ndarray]:
         cos = np.clip(np.einsum("slj,sj->sl", d, mean), -1.0, 1.0)
         fans = _FANS[sweep] = (mean, np.arccos(cos.min(axis=1)) + 1e-4)
     return fans
+
+
+@dataclass(frozen=True)
+class LaserBand:
+    """Each column of a sweep's (step, laser) grid by its elevation in the sensor frame, where a
+    spinning sensor's lasers keep their elevation: the columns sorted by the middle of their
+    elevation range over the sweep, and the largest half-width of a range (a sub-ray's wobbles)."""
+
+    order: np.ndarray  # (L,) column indices, by elevation
+    centre: np.ndarray  # (L,) rad, sorted
+    half: float  # rad
+
+
+_BANDS: "weakref.WeakKeyDictionary[SweepGeometry, LaserBand]" = weakref.WeakKeyDictionary()
+
+
+def laser_band(sweep: SweepGeometry) -> LaserBand:
+    """The sweep's :class:`LaserBand`, cached per sweep."""
+    band = _BANDS.get(sweep)
+    if band is None:
+        d = sweep.cast_directions.reshape(sweep.rays.steps, sweep.rays.lasers * sweep.fan, 3) @ sweep.rotation
+        elev = np.arcsin(np.clip(d[..., 2] / np.linalg.norm(d, axis=-1), -1.0, 1.0))  # (S, L)
+        lo, hi = elev.min(axis=0), elev.max(axis=0)
+        order = np.argsort((lo + hi) / 2, kind="stable")
+        band = _BANDS[sweep] = LaserBand(order, ((lo + hi) / 2)[order], float(np.max(hi - lo) / 2))
+    return band
+
+
+#: Angle (rad) added to each side of a band: far more than the rounding of any elevation in it.
+BAND_PAD_RAD = 1e-6
+
+
+def rays_near_sphere(sweep: SweepGeometry, steps: np.ndarray, w: np.ndarray, dist: np.ndarray,
+                     radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(k, l): positions into ``steps`` and laser columns of the rays that may pass within
+    ``radius`` of a sphere whose centre is ``w`` (K, 3) from the sensor at ``dist`` (K,) at each of
+    the firing ``steps``, step by step and each step's columns in increasing order (as
+    ``np.nonzero`` walks the (step, column) grid).
+
+    A ray within ``radius`` of a centre more than 1.5 radii away points within asin(radius /
+    dist) of it, so its elevation lies that close to the centre's: only the columns of that
+    elevation band are kept (all of them at a step whose centre is nearer).
+    """
+    band = laser_band(sweep)
+    L = len(band.order)
+    elev = np.arcsin(np.clip((w @ sweep.rotation)[:, 2] / np.maximum(dist, 1e-9), -1.0, 1.0))
+    alpha = np.arcsin(np.minimum(radius / np.maximum(dist, 1e-9), 1.0)) + band.half + BAND_PAD_RAD
+    near = dist <= 1.5 * radius
+    lo = np.searchsorted(band.centre, np.where(near, -np.inf, elev - alpha), side="left")
+    hi = np.searchsorted(band.centre, np.where(near, np.inf, elev + alpha), side="right")
+    counts = hi - lo
+    k = np.repeat(np.arange(len(steps)), counts)
+    start = np.repeat(lo - (np.cumsum(counts) - counts), counts)
+    col = band.order[start + np.arange(len(k))]
+    o = np.argsort(k * L + col, kind="stable")
+    return k[o], col[o]

@@ -15,6 +15,7 @@ from skyscan.generators.layout import random_drone
 from skyscan.generators.scene import box_corners
 from skyscan.generators.sensors import sensor_model, sweep_rays
 from skyscan.generators.trajectories import static
+from skyscan.taxonomy import class_by_name
 
 from scenes import group
 
@@ -101,3 +102,75 @@ def test_the_box_bound_keeps_every_ray_that_meets_the_box():
             assert np.isin(meets, chosen).all(), (pitch, roll, fan, k)
             checked += len(meets)
     assert checked > 5000
+
+
+def _grid_near(sweep, steps, w, radius):
+    """(k, l) of every (step, column) ray passing within ``radius`` of the centre ``w`` (K, 3) at
+    each of ``steps``, tested over the whole grid: the oracle of the elevation band."""
+    L = sweep.rays.lasers * sweep.fan
+    d = sweep.cast_directions.reshape(sweep.rays.steps, L, 3)[steps].astype(np.float64)
+    along = np.einsum("slj,sj->sl", d, w)
+    perp2 = (w**2).sum(axis=1)[:, None] - along**2
+    return np.nonzero((along > -radius) & (perp2 < radius**2))
+
+
+def test_the_elevation_band_keeps_every_ray_that_passes_near_a_moving_centre():
+    # spheres all around upright, pitched and rolled sensors, with sub-rays, far and very near
+    # (the sensor inside or beside the sphere): the band's rays, tested exactly, are the grid's
+    from scipy.spatial.transform import Rotation
+
+    from skyscan.generators.sweep import rays_near_sphere
+
+    rng = np.random.default_rng(5)
+    kept = 0
+    for model, pitch, roll, fan in [("vlp16", 0.0, 0.0, 1), ("hdl64e", 20.0, 0.0, 1),
+                                    ("os128", -10.0, 15.0, 1), ("vlp16", 5.0, -5.0, 4)]:
+        rays = sweep_rays(sensor_model(model), 10.0)
+        pose = np.eye(4)
+        pose[:3, :3] = Rotation.from_euler("ZYX", [30.0, -pitch, roll], degrees=True).as_matrix()
+        pose[:3, 3] = (0.5, -0.3, 2.0)
+        sweep = raycast.SweepGeometry.from_pose(rays, pose, 30e-3 if fan > 1 else 0.0, fan)
+        for k in range(40):
+            radius = float(rng.uniform(0.2, 3.0))
+            scale = [0.8 * radius, 1.2 * radius, 2.0 * radius, 8.0, 40.0][k % 5]  # inside .. far
+            steps = np.sort(rng.choice(rays.steps, 60, replace=False))
+            w = rng.normal(size=(60, 3)) * [1, 1, 0.5]
+            w *= (scale * rng.uniform(0.9, 1.1, 60) / np.linalg.norm(w, axis=1))[:, None]
+            dist = np.sqrt((w**2).sum(axis=1))
+            k_band, col = rays_near_sphere(sweep, steps, w, dist, radius)
+            d = sweep.cast_directions.reshape(rays.steps, -1, 3)[steps[k_band], col].astype(np.float64)
+            along = (d * w[k_band]).sum(axis=1)
+            near = (along > -radius) & ((w[k_band]**2).sum(axis=1) - along**2 < radius**2)
+            want = _grid_near(sweep, steps, w, radius)
+            np.testing.assert_array_equal(k_band[near], want[0])
+            np.testing.assert_array_equal(col[near], want[1])
+            kept += len(want[0])
+            if scale == 40.0:  # far away, the band is a small part of the grid
+                assert len(k_band) < 0.5 * len(steps) * rays.lasers * fan
+    assert kept > 5000
+
+
+def test_moving_objects_cast_as_if_every_ray_of_their_steps_were_tested(monkeypatch):
+    # birds, balloons and drones of the hard presets, the band replaced by every column
+    from skyscan.generators import sweep as sweep_mod
+
+    cases = []
+    for preset in ("hard", "hard-tracking"):
+        cfg, _ = resolve(preset)
+        cases += [(dataclasses.replace(cfg.groups[0], frames=2), s) for s in range(2)]
+    fast = [_frames(gc, s) for gc, s in cases]
+
+    def every_column(sweep, steps, w, dist, radius):
+        L = sweep.rays.lasers * sweep.fan
+        return np.repeat(np.arange(len(steps)), L), np.tile(np.arange(L), len(steps))
+
+    monkeypatch.setattr(raycast, "rays_near_sphere", every_column)
+    slow = [_frames(gc, s) for gc, s in cases]
+    moving_points = 0
+    for a, b in zip(fast, slow, strict=True):
+        for fa, fb in zip(a, b, strict=True):
+            assert fa.points.equals(fb.points) and fa.objects == fb.objects
+            moving = [class_by_name(n).id for n in ("drone", "bird", "balloon")]
+            moving_points += int(np.isin(fa.points.class_id, moving).sum())
+    assert moving_points > 100
+    assert sweep_mod.rays_near_sphere is not every_column
