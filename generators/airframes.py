@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from skyscan.rotations import matrix_from_rotvec
+
 from . import meshes
 from .meshes import ObjectMesh, _Builder, _rot_x, _rot_z, _template
 
@@ -126,7 +128,5 @@ def tilted(mesh: ObjectMesh, angle_rad: float, axis_azimuth_rad: float) -> Objec
     """``mesh`` tilted by ``angle_rad`` about the horizontal axis at ``axis_azimuth_rad``."""
     if angle_rad == 0.0:
         return mesh
-    from scipy.spatial.transform import Rotation  # imported here: ~0.3 s, for tilted airframes only
-
-    R = Rotation.from_rotvec(angle_rad * np.array([np.cos(axis_azimuth_rad), np.sin(axis_azimuth_rad), 0.0]))
-    return ObjectMesh(mesh.vertices @ R.as_matrix().T, mesh.faces, mesh.reflectivity, mesh.class_id, mesh.kind)
+    R = matrix_from_rotvec(angle_rad * np.array([np.cos(axis_azimuth_rad), np.sin(axis_azimuth_rad), 0.0]))
+    return ObjectMesh(mesh.vertices @ R.T, mesh.faces, mesh.reflectivity, mesh.class_id, mesh.kind)

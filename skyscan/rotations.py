@@ -49,6 +49,25 @@ def matrix_from_quat(q) -> np.ndarray:
     return np.array(_rotation_rows(q))
 
 
+def matrix_from_rotvec(v) -> np.ndarray:
+    """3x3 rotation matrix of the rotation vector ``v`` (axis times angle, rad): SciPy's
+    ``Rotation.from_rotvec(v).as_matrix()`` with its arithmetic, bit for bit (the tests compare),
+    without importing ``scipy.spatial`` (~0.4 s a process)."""
+    x, y, z = map(float, v)
+    angle = math.sqrt(x * x + y * y + z * z)
+    if angle <= 1e-3:  # sin(a / 2) / a by its Taylor series, as SciPy does near 0
+        a2 = angle * angle
+        scale = 0.5 - a2 / 48 + a2 * a2 / 3840
+    else:
+        scale = math.sin(angle / 2) / angle
+    x, y, z, w = scale * x, scale * y, scale * z, math.cos(angle / 2)
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    return np.array([[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
+                     [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
+                     [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]])
+
+
 def pose_from_quat(q, t) -> np.ndarray:
     """4x4 homogeneous transform (float64) rotating by quaternion ``q`` (x, y, z, w; it need not
     be normalised), then translating by ``t`` (3,): :func:`matrix_from_quat` and ``t`` in one

@@ -148,3 +148,18 @@ def test_both_of_embreexs_copying_loops_give_the_triangles_hit(shared):
     np.testing.assert_allclose(t, [2.0, 2.0, 3.0], atol=1e-6)
     # below the diagonal x = y lies the first triangle, above it the second
     assert face[0] == 0 and face[1] == 1
+
+
+def test_rotation_vectors_give_scipys_matrices_bit_for_bit():
+    # tilted airframes are turned without importing scipy.spatial: the same numbers, not just close
+    from scipy.spatial.transform import Rotation
+
+    from skyscan.rotations import matrix_from_rotvec
+
+    rng = np.random.default_rng(3)
+    vectors = np.concatenate([rng.normal(size=(3000, 3)),  # any axis, up to a few rad
+                              rng.normal(size=(500, 3)) * 1e-4,  # the small-angle series
+                              [[0.0, 0.0, 0.0], [1e-3, 0, 0], [0, 0, np.pi], [0, -2 * np.pi, 0]]])
+    for v in vectors:
+        np.testing.assert_array_equal(matrix_from_rotvec(v), Rotation.from_rotvec(v).as_matrix())
+    np.testing.assert_allclose(matrix_from_rotvec([0, 0, np.pi / 2]) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
