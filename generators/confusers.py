@@ -17,7 +17,7 @@ from skyscan.taxonomy import class_by_name
 
 from . import birds, clutter
 from .config import ConfuserConfig, SceneConfig
-from .scene import _CORNER_ROWS, SceneObject, box_corners, yaw_matrices
+from .scene import SceneObject, box_corners, yaw_matrices
 from .trajectories import Segment, Trajectory, linear, static
 
 _TREE_ID = class_by_name("tree").id
@@ -36,7 +36,7 @@ def bounds_at(obj: SceneObject, times: np.ndarray) -> np.ndarray:
     box corners are placed by one stacked product of the per-instant matrices."""
     times = np.atleast_1d(np.asarray(times, float)) if obj.moving else np.zeros(1)
     lo_hi = obj.scale * _local_bounds(obj, times)  # (T, 2, 3)
-    corners = lo_hi[:, _CORNER_ROWS, (0, 1, 2)]  # (T, 8, 3), x slowest
+    corners = box_corners(lo_hi)  # (T, 8, 3)
     pos, yaw, _ = obj.trajectory.state(times)
     pts = np.matmul(corners, np.transpose(yaw_matrices(yaw), (0, 2, 1))) + pos[:, None, :]
     return np.stack([pts.min(axis=1), pts.max(axis=1)], axis=1)

@@ -211,7 +211,7 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     steps = np.flatnonzero((dist <= r) | (np.einsum("sj,sj->s", mean, w) >= dist * np.cos(np.minimum(reach, np.pi))))
     if not len(steps):
         return
-    d = sweep.cast_directions.reshape(len(step_times_s), L, 3)  # every sub-ray is tested
+    d = sweep.cast_directions.reshape(len(step_times_s), L, 3)  # sub-rays are tested one by one
     ws = w[steps]
     k, col = rays_near_sphere(sweep, steps, ws, dist[steps], r)  # the rays of its elevation band
     along = np.einsum("nj,nj->n", d[steps[k], col], ws[k])

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -101,9 +101,10 @@ class SceneObject:
             return c, lambda k: R[k]
         pos, yaw, _ = self.trajectory.state(t)
         Rz = yaw_matrices(yaw)
-        _, cj = self.joint.local_pose(np.atleast_1d(np.asarray(t, float)))
-        t = np.atleast_1d(np.asarray(t, float))
-        return pos + self.scale * np.einsum("nij,nj->ni", Rz, cj), lambda k: Rz[k] @ self.joint.local_pose(t[k])[0]
+        times = np.atleast_1d(np.asarray(t, float))
+        _, cj = self.joint.local_pose(times)
+        return (pos + self.scale * np.einsum("nij,nj->ni", Rz, cj),
+                lambda k: Rz[k] @ self.joint.local_pose(times[k])[0])
 
     def world_vertices(self, t: float = 0.0) -> np.ndarray:
         R, c = self.pose([t])
@@ -152,8 +153,8 @@ _CORNER_ROWS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 
 
 
 def box_corners(bounds: np.ndarray) -> np.ndarray:
-    """(8, 3) corners of (2, 3) bounds, x slowest, z fastest."""
-    return np.asarray(bounds, float)[_CORNER_ROWS, (0, 1, 2)]
+    """(8, 3) corners of (2, 3) bounds, x slowest, z fastest; (..., 8, 3) of (..., 2, 3)."""
+    return np.asarray(bounds, float)[..., _CORNER_ROWS, (0, 1, 2)]
 
 
 def placed_bounds(corners: np.ndarray, R: np.ndarray, c: np.ndarray) -> np.ndarray:
