@@ -55,8 +55,11 @@ class ObjectMesh:
 
     def __post_init__(self) -> None:
         # bounds and radius are asked for often (layout, casting, labels): compute them once
-        object.__setattr__(self, "bounds", np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)]))
-        object.__setattr__(self, "radius", float(np.sqrt((self.vertices**2).sum(axis=1).max())))
+        # over the coordinates as rows: numpy reduces a (V, 3) array along its long axis ~20x
+        # slower than a (3, V) one, and a tree has ~10 000 vertices (the same values either way)
+        x, y, z = v = np.ascontiguousarray(self.vertices.T)
+        object.__setattr__(self, "bounds", np.stack([v.min(axis=1), v.max(axis=1)]))
+        object.__setattr__(self, "radius", float(np.sqrt((x * x + y * y + z * z).max())))
         self.bounds.setflags(write=False)
 
     #: (2, 3) local axis-aligned bounds (set in ``__post_init__``).

@@ -163,3 +163,12 @@ def test_rotation_vectors_give_scipys_matrices_bit_for_bit():
     for v in vectors:
         np.testing.assert_array_equal(matrix_from_rotvec(v), Rotation.from_rotvec(v).as_matrix())
     np.testing.assert_allclose(matrix_from_rotvec([0, 0, np.pi / 2]) @ [1, 0, 0], [0, 1, 0], atol=1e-15)
+
+
+def test_a_meshs_bounds_and_radius_are_its_vertices_extremes():
+    rng = np.random.default_rng(8)
+    v = rng.normal(size=(5000, 3)) * [3.0, 0.5, 2.0] + [1.0, -2.0, 4.0]
+    mesh = ObjectMesh(v, np.arange(4998, dtype=np.int32).reshape(-1, 3), np.ones(1666, np.float32), 1, "x")
+    np.testing.assert_array_equal(mesh.bounds, [v.min(axis=0), v.max(axis=0)])
+    assert mesh.radius == float(np.sqrt((v**2).sum(axis=1)).max())
+    assert not mesh.bounds.flags.writeable
