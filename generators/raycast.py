@@ -98,13 +98,16 @@ class EmbreeMesh:
             TriangleMesh(self.scene, v32[f])
         else:
             TriangleMesh(self.scene, v32, np.ascontiguousarray(f, np.int32))
-        a = v[f[:, 0]]
-        e1, e2 = v[f[:, 1]] - a, v[f[:, 2]] - a
-        n = np.empty_like(e1)  # e1 x e2, written out (np.cross's own arithmetic, without its overhead)
-        n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-        n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-        n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-        self.normals = (n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)).astype(np.float32)
+        # e1 x e2 and its length written out per coordinate (np.cross's and np.linalg.norm's own
+        # arithmetic, without their overhead and their slow reductions along a short axis)
+        x, y, z = np.ascontiguousarray(v.T)
+        i, j, k = np.ascontiguousarray(f.T)
+        ax, ay, az = x[i], y[i], z[i]
+        e1x, e1y, e1z = x[j] - ax, y[j] - ay, z[j] - az
+        e2x, e2y, e2z = x[k] - ax, y[k] - ay, z[k] - az
+        nx, ny, nz = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+        length = np.maximum(np.sqrt(nx * nx + ny * ny + nz * nz), 1e-12)
+        self.normals = np.stack([nx / length, ny / length, nz / length], axis=1).astype(np.float32)
         self.reflectivity = mesh.reflectivity
 
     def cast(self, origins: np.ndarray, directions: np.ndarray, max_t: float):
