@@ -88,7 +88,11 @@ class WingBeat:
         R = np.zeros((len(a), 3, 3))
         R[:, 0, 0] = 1.0
         R[:, 1, 1], R[:, 1, 2], R[:, 2, 1], R[:, 2, 2] = c, -s, s, c
-        return R, np.broadcast_to(np.asarray(self.shoulder, float), (len(a), 3)).copy()
+        return R, self.local_offsets(t)
+
+    def local_offsets(self, t: np.ndarray) -> np.ndarray:
+        """(N, 3) the translations of :meth:`local_pose` alone: the shoulder, which does not move."""
+        return np.broadcast_to(np.asarray(self.shoulder, float), (len(np.atleast_1d(t)), 3)).copy()
 
 
 def _slab(outline: np.ndarray, thickness: float) -> tuple[np.ndarray, np.ndarray]:

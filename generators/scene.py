@@ -19,6 +19,24 @@ class Body(NamedTuple):
     scale: float = 1.0
 
 
+#: (read-only yaw array, its yaw_matrices) last asked for: the flight both wings of a bird turn by
+_LAST_YAW: tuple = (None, None)
+
+
+def _shared_yaw_matrices(yaw: np.ndarray) -> np.ndarray:
+    """:func:`yaw_matrices` of ``yaw``, computed once for a read-only array asked for again (a
+    bird's memoised flight, which both its wings turn by), and read-only then."""
+    global _LAST_YAW
+    last, R = _LAST_YAW
+    if last is yaw and not yaw.flags.writeable:
+        return R
+    R = yaw_matrices(yaw)
+    if not yaw.flags.writeable:
+        R.setflags(write=False)
+        _LAST_YAW = (yaw, R)
+    return R
+
+
 def yaw_matrices(yaw: np.ndarray) -> np.ndarray:
     """(N, 3, 3) rotations about +z."""
     c, s = np.cos(yaw), np.sin(yaw)
@@ -32,7 +50,8 @@ class Joint(Protocol):
 
     def local_pose(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rotations (N, 3, 3) and translations (N, 3), body units, at times t (s): a part point
-        ``x`` is at ``R @ x + c`` in the body's (unscaled) frame."""
+        ``x`` is at ``R @ x + c`` in the body's (unscaled) frame. A joint may also have
+        ``local_offsets(t)``, the translations alone, where they cost less than the whole pose."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,12 +116,16 @@ class SceneObject:
         ``k`` of ``t`` only: ``pose(t)`` for a caller that needs every position (to cull) but the
         rotations of a few instants (those whose rays can hit); the same numbers as ``pose(t)``."""
         if self.joint is None:
-            R, c = self.pose(t)
-            return c, lambda k: R[k]
+            if not self.moving:
+                R, c = self.pose(t)
+                return c, lambda k: R[k]
+            pos, yaw, _ = self.trajectory.state(t)
+            return pos, lambda k: yaw_matrices(yaw[k])
         pos, yaw, _ = self.trajectory.state(t)
-        Rz = yaw_matrices(yaw)
+        Rz = _shared_yaw_matrices(yaw)
         times = np.atleast_1d(np.asarray(t, float))
-        _, cj = self.joint.local_pose(times)
+        offsets = getattr(self.joint, "local_offsets", None)
+        cj = offsets(times) if offsets is not None else self.joint.local_pose(times)[1]
         return (pos + self.scale * np.einsum("nij,nj->ni", Rz, cj),
                 lambda k: Rz[k] @ self.joint.local_pose(times[k])[0])
 

@@ -172,3 +172,25 @@ def test_a_meshs_bounds_and_radius_are_its_vertices_extremes():
     np.testing.assert_array_equal(mesh.bounds, [v.min(axis=0), v.max(axis=0)])
     assert mesh.radius == float(np.sqrt((v**2).sum(axis=1)).max())
     assert not mesh.bounds.flags.writeable
+
+
+def test_a_wings_offsets_are_its_poses_translations_and_shared_turns_never_stale():
+    from skyscan.generators.scene import _shared_yaw_matrices
+
+    wing = _bird()[1]
+    t = np.linspace(0.0, 0.3, 40)
+    shoulder = np.tile([0.0, 0.03, 0.05], (40, 1))  # as _bird places it: it does not move
+    np.testing.assert_array_equal(wing.joint.local_offsets(t), shoulder)
+    np.testing.assert_array_equal(wing.joint.local_pose(t)[1], shoulder)
+    yaw1 = np.array([0.0, np.pi / 2])
+    yaw1.setflags(write=False)
+    R1 = _shared_yaw_matrices(yaw1)
+    assert _shared_yaw_matrices(yaw1) is R1 and not R1.flags.writeable
+    np.testing.assert_allclose(R1[1] @ [1, 0, 0], [0, 1, 0], atol=1e-15)  # a quarter turn
+    yaw2 = np.array([np.pi, 0.0])
+    yaw2.setflags(write=False)
+    np.testing.assert_allclose(_shared_yaw_matrices(yaw2)[0] @ [1, 0, 0], [-1, 0, 0], atol=1e-15)
+    yaw3 = np.array([0.0])  # writable: never kept, so a change is seen
+    _shared_yaw_matrices(yaw3)
+    yaw3[0] = np.pi / 2
+    np.testing.assert_allclose(_shared_yaw_matrices(yaw3)[0] @ [1, 0, 0], [0, 1, 0], atol=1e-15)
