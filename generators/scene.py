@@ -50,8 +50,11 @@ class Joint(Protocol):
 
     def local_pose(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rotations (N, 3, 3) and translations (N, 3), body units, at times t (s): a part point
-        ``x`` is at ``R @ x + c`` in the body's (unscaled) frame. A joint may also have
-        ``local_offsets(t)``, the translations alone, where they cost less than the whole pose."""
+        ``x`` is at ``R @ x + c`` in the body's (unscaled) frame."""
+
+    def local_offsets(self, t: np.ndarray) -> np.ndarray:
+        """The translations (N, 3) of :meth:`local_pose` alone (a caller that needs the
+        rotations at only a few of the instants asks for these at all of them)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,8 +127,7 @@ class SceneObject:
         pos, yaw, _ = self.trajectory.state(t)
         Rz = _shared_yaw_matrices(yaw)
         times = np.atleast_1d(np.asarray(t, float))
-        offsets = getattr(self.joint, "local_offsets", None)
-        cj = offsets(times) if offsets is not None else self.joint.local_pose(times)[1]
+        cj = self.joint.local_offsets(times)
         return (pos + self.scale * np.einsum("nij,nj->ni", Rz, cj),
                 lambda k: Rz[k] @ self.joint.local_pose(times[k])[0])
 

@@ -126,7 +126,10 @@ class _Still:
 
     def local_pose(self, t):
         n = len(np.atleast_1d(t))
-        return np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), np.zeros((n, 3))
+        return np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), self.local_offsets(t)
+
+    def local_offsets(self, t):
+        return np.zeros((len(np.atleast_1d(t)), 3))
 
 
 def test_movers_are_culled_per_step_without_losing_a_ray():
