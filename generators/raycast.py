@@ -216,7 +216,7 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
         return
     d = sweep.cast_directions.reshape(len(step_times_s), L, 3)  # sub-rays are tested one by one
     ws = w[steps]
-    k, col = rays_near_sphere(sweep, steps, ws, dist[steps], r)  # the rays of its elevation band
+    k, col = rays_near_sphere(sweep, ws, dist[steps], r)  # the rays of its elevation band
     along = np.einsum("nj,nj->n", d[steps[k], col], ws[k])
     perp2 = np.einsum("sj,sj->s", ws, ws)[k] - along**2
     near = (along > -r) & (perp2 < r * r)

@@ -228,12 +228,12 @@ def laser_band(sweep: SweepGeometry) -> LaserBand:
 BAND_PAD_RAD = 1e-6
 
 
-def rays_near_sphere(sweep: SweepGeometry, steps: np.ndarray, w: np.ndarray, dist: np.ndarray,
+def rays_near_sphere(sweep: SweepGeometry, w: np.ndarray, dist: np.ndarray,
                      radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """(k, l): positions into ``steps`` and laser columns of the rays that may pass within
-    ``radius`` of a sphere whose centre is ``w`` (K, 3) from the sensor at ``dist`` (K,) at each of
-    the firing ``steps``, step by step and each step's columns in increasing order (as
-    ``np.nonzero`` walks the (step, column) grid).
+    """(k, l): rows of ``w`` and laser columns of the rays that may pass within ``radius`` of a
+    sphere whose centre is ``w`` (K, 3) from the sensor, at ``dist`` (K,), at each of K firing
+    steps, step by step and each step's columns in increasing order (as ``np.nonzero`` walks the
+    (step, column) grid).
 
     A ray within ``radius`` of a centre more than 1.5 radii away points within asin(radius /
     dist) of it, so its elevation lies that close to the centre's: only the columns of that
@@ -247,7 +247,7 @@ def rays_near_sphere(sweep: SweepGeometry, steps: np.ndarray, w: np.ndarray, dis
     lo = np.searchsorted(band.centre, np.where(near, -np.inf, elev - alpha), side="left")
     hi = np.searchsorted(band.centre, np.where(near, np.inf, elev + alpha), side="right")
     counts = hi - lo
-    k = np.repeat(np.arange(len(steps)), counts)
+    k = np.repeat(np.arange(len(w)), counts)
     start = np.repeat(lo - (np.cumsum(counts) - counts), counts)
     col = band.order[start + np.arange(len(k))]
     o = np.argsort(k * L + col, kind="stable")

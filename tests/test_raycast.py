@@ -137,7 +137,7 @@ def test_the_elevation_band_keeps_every_ray_that_passes_near_a_moving_centre():
             w = rng.normal(size=(60, 3)) * [1, 1, 0.5]
             w *= (scale * rng.uniform(0.9, 1.1, 60) / np.linalg.norm(w, axis=1))[:, None]
             dist = np.sqrt((w**2).sum(axis=1))
-            k_band, col = rays_near_sphere(sweep, steps, w, dist, radius)
+            k_band, col = rays_near_sphere(sweep, w, dist, radius)
             d = sweep.cast_directions.reshape(rays.steps, -1, 3)[steps[k_band], col].astype(np.float64)
             along = (d * w[k_band]).sum(axis=1)
             near = (along > -radius) & ((w[k_band]**2).sum(axis=1) - along**2 < radius**2)
@@ -152,17 +152,15 @@ def test_the_elevation_band_keeps_every_ray_that_passes_near_a_moving_centre():
 
 def test_moving_objects_cast_as_if_every_ray_of_their_steps_were_tested(monkeypatch):
     # birds, balloons and drones of the hard presets, the band replaced by every column
-    from skyscan.generators import sweep as sweep_mod
-
     cases = []
     for preset in ("hard", "hard-tracking"):
         cfg, _ = resolve(preset)
         cases += [(dataclasses.replace(cfg.groups[0], frames=2), s) for s in range(2)]
     fast = [_frames(gc, s) for gc, s in cases]
 
-    def every_column(sweep, steps, w, dist, radius):
+    def every_column(sweep, w, dist, radius):
         L = sweep.rays.lasers * sweep.fan
-        return np.repeat(np.arange(len(steps)), L), np.tile(np.arange(L), len(steps))
+        return np.repeat(np.arange(len(w)), L), np.tile(np.arange(L), len(w))
 
     monkeypatch.setattr(raycast, "rays_near_sphere", every_column)
     slow = [_frames(gc, s) for gc, s in cases]
@@ -173,4 +171,3 @@ def test_moving_objects_cast_as_if_every_ray_of_their_steps_were_tested(monkeypa
             moving = [class_by_name(n).id for n in ("drone", "bird", "balloon")]
             moving_points += int(np.isin(fa.points.class_id, moving).sum())
     assert moving_points > 100
-    assert sweep_mod.rays_near_sphere is not every_column
