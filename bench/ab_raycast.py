@@ -71,17 +71,20 @@ def main(scans: int = 60, repeat: int = 3) -> dict:
         raycast.EmbreeMesh.__init__, raycast.EmbreeMesh.cast = init, cast
         raycast._EMBREE = cache
 
-    with threadpool_limits(1):
-        for name in sides:  # warm both caches
-            use(name)
-            write_job(jobs[0])
-        for r in range(repeat):
-            for k, job in enumerate(jobs):
-                for name in (("old", "new") if (k + r) % 2 == 0 else ("new", "old")):
-                    use(name)
-                    t0 = time.perf_counter()
-                    write_job(job)
-                    times[name].append(time.perf_counter() - t0)
+    try:
+        with threadpool_limits(1):
+            for name in sides:  # warm both caches
+                use(name)
+                write_job(jobs[0])
+            for r in range(repeat):
+                for k, job in enumerate(jobs):
+                    for name in (("old", "new") if (k + r) % 2 == 0 else ("new", "old")):
+                        use(name)
+                        t0 = time.perf_counter()
+                        write_job(job)
+                        times[name].append(time.perf_counter() - t0)
+    finally:  # the module as it was, whatever happened
+        use("new")
     ratio = np.array(times["old"]) / np.array(times["new"])
     out = {"scans": scans, "repeat": repeat, "ratio_old_over_new": (float(ratio.min()), float(np.median(ratio)),
                                                                   float(ratio.max())),
