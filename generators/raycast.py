@@ -199,8 +199,8 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
                 max_t: float) -> None:
     """Cast a moving object at each ray's firing time (``step_times_s``: (S,) absolute, s).
 
-    The object's pose comes from ``obj.pose(t)`` alone, so any motion (a trajectory, moving
-    parts) is cast the same way.
+    The object's pose comes from ``obj.pose_at_steps(t)`` alone (``obj.pose(t)``'s numbers), so
+    any motion (a trajectory, moving parts) is cast the same way.
     """
     L = sweep.rays.lasers * sweep.fan  # what is cast per firing step
     pos, rotations = obj.pose_at_steps(step_times_s)  # a rotation only where a ray may hit
@@ -209,7 +209,8 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     # a step's rays can meet the sphere only if its fan of lasers comes within the sphere's
     # angular radius of the centre (angle to the fan's mean <= fan half-angle + asin(r / dist))
     mean, fan = step_fans(sweep)
-    dist = np.sqrt(np.einsum("sj,sj->s", w, w))
+    w2 = np.einsum("sj,sj->s", w, w)
+    dist = np.sqrt(w2)
     reach = fan + np.arcsin(np.clip(r / np.maximum(dist, 1e-9), 0.0, 1.0))
     steps = np.flatnonzero((dist <= r) | (np.einsum("sj,sj->s", mean, w) >= dist * np.cos(np.minimum(reach, np.pi))))
     if not len(steps):
@@ -218,7 +219,7 @@ def cast_moving(hits: Hits, obj: SceneObject, sweep: SweepGeometry, step_times_s
     ws = w[steps]
     k, col = rays_near_sphere(sweep, ws, dist[steps], r)  # the rays of its elevation band
     along = np.einsum("nj,nj->n", d[steps[k], col], ws[k])
-    perp2 = np.einsum("sj,sj->s", ws, ws)[k] - along**2
+    perp2 = w2[steps][k] - along**2
     near = (along > -r) & (perp2 < r * r)
     c_idx, l_idx = k[near], col[near]
     if not len(c_idx):
