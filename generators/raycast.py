@@ -23,6 +23,7 @@ from embreex.mesh_construction import TriangleMesh
 
 from skyscan.taxonomy import class_by_name
 
+from . import embree_buffers
 from .meshes import ObjectMesh
 from .scene import SceneObject
 from .sweep import SweepGeometry, rays_near_sphere, step_fans
@@ -87,14 +88,18 @@ class EmbreeMesh:
     """One Embree scene over one object's triangles (local frame), with unit face normals."""
 
     def __init__(self, mesh: ObjectMesh):
-        self.scene = rtcore_scene.EmbreeScene(embree_device())
+        device = embree_device()
+        self.scene = rtcore_scene.EmbreeScene(device)
         v, f = mesh.vertices, mesh.faces
-        # the same float32 triangles in the same order either way (so the same BVH and hits), by
-        # whichever of embreex's copying loops costs less: it reads every element through Python,
-        # so the indexed buffers (3 V + 6 F reads) cost about half the flat ones (9 F) where
-        # vertices are shared, and more where they are not (a tree's leaves: V = 3 F)
+        # the same float32 triangles in the same order every way (so the same BVH and hits): by
+        # Embree's own calls where embree_buffers can make them, else by whichever of embreex's
+        # copying loops costs less: it reads every element through Python, so the indexed buffers
+        # (3 V + 6 F reads) cost about half the flat ones (9 F) where vertices are shared, and
+        # more where they are not (a tree's leaves: V = 3 F)
         v32 = np.ascontiguousarray(v, np.float32)
-        if len(v) > 2 * len(f):
+        if len(f) and embree_buffers.available(device):
+            embree_buffers.add_triangles(self.scene, v32, f)  # one NumPy copy a buffer
+        elif len(v) > 2 * len(f):
             TriangleMesh(self.scene, v32[f])
         else:
             TriangleMesh(self.scene, v32, np.ascontiguousarray(f, np.int32))

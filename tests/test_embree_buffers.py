@@ -1,0 +1,108 @@
+"""Meshes filled through Embree's C API (``embree_buffers``) against embreex's own ``TriangleMesh``.
+
+embreex is the oracle: the same triangles must give the same hit of every ray (distance, face,
+barycentrics, geometric normal), and where the fast path cannot be trusted it must not be used.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from embreex import rtcore_scene
+from embreex.mesh_construction import TriangleMesh
+
+from skyscan.generators import embree_buffers, meshes, raycast
+from skyscan.generators.raycast import EmbreeMesh, embree_device
+
+
+@pytest.fixture
+def fresh_check(monkeypatch):
+    """The layout check run again in this test (and its answer forgotten after it)."""
+    monkeypatch.setattr(embree_buffers, "_CHECKED", [])
+
+
+def _rays(rng, n, mesh):
+    """Rays from ~25 m away, aimed at points scattered over the mesh's size."""
+    target, size = mesh.bounds.mean(axis=0), mesh.radius
+    origins = (target + rng.normal(0, 1.0, (n, 3)) + [-25.0, 3.0, 1.0]).astype(np.float32)
+    aim = target + rng.normal(0, 0.5 * size, (n, 3)) - origins
+    return origins, (aim / np.linalg.norm(aim, axis=1, keepdims=True)).astype(np.float32)
+
+
+def _hits(scene, origins, directions):
+    return scene.run(origins, directions, dists=np.full(len(origins), 100, np.float32), output=1)
+
+
+@pytest.mark.parametrize("make", [
+    lambda rng: meshes.tree(rng, 9.0, 3.0, 60.0),          # leaves: no shared vertices
+    lambda rng: meshes.primitive(rng, "torus", 2.0),       # shared vertices
+    lambda rng: meshes.drone(rng, 0.8, 6),
+], ids=["tree", "torus", "hexacopter"])
+def test_the_same_hits_as_embreex_own_copy(make):
+    rng = np.random.default_rng(7)
+    mesh = make(rng)
+    device = embree_device()
+    assert embree_buffers.available(device)  # else this test would compare embreex with itself
+    v32 = np.ascontiguousarray(mesh.vertices, np.float32)
+    ours, theirs = rtcore_scene.EmbreeScene(device), rtcore_scene.EmbreeScene(device)
+    embree_buffers.add_triangles(ours, v32, mesh.faces)
+    TriangleMesh(theirs, v32, np.ascontiguousarray(mesh.faces, np.int32))
+    origins, directions = _rays(rng, 20_000, mesh)
+    a, b = _hits(ours, origins, directions), _hits(theirs, origins, directions)
+    assert (b["primID"] >= 0).sum() > 1000  # the rays do meet the mesh
+    for key in ("primID", "geomID", "tfar", "u", "v", "Ng"):
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_embree_mesh_casts_the_same_either_way(monkeypatch):
+    rng = np.random.default_rng(3)
+    mesh = meshes.tree(rng, 8.0, 2.5, 50.0)
+    origins, directions = _rays(rng, 5_000, mesh)
+    calls = []
+    real = raycast.TriangleMesh
+    monkeypatch.setattr(raycast, "TriangleMesh", lambda *a: calls.append(1) or real(*a))
+    fast = EmbreeMesh(mesh).cast(origins, directions, 100.0)
+    assert calls == []  # made by Embree's calls, not embreex's loops
+    monkeypatch.setattr(embree_buffers, "enabled", False)
+    slow = EmbreeMesh(mesh).cast(origins, directions, 100.0)
+    assert calls == [1]  # switched off, embreex made the mesh
+    assert len(fast[0]) > 100
+    for x, y in zip(fast, slow):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_the_layout_check_passes_here(fresh_check):
+    assert embree_buffers.available(embree_device())
+    assert embree_buffers._CHECKED == [True]
+
+
+@pytest.mark.parametrize("shift", [-8, 8], ids=["the type pointer", "the public int"])
+def test_a_scene_pointer_read_from_the_wrong_place_is_refused(fresh_check, monkeypatch, shift):
+    # a pointer's width off either way, the public int is not where the check looks for it
+    monkeypatch.setattr(embree_buffers, "_HEAD", object.__basicsize__ + shift)
+    assert not embree_buffers.available(embree_device())
+
+
+def test_a_scene_of_another_device_is_refused(fresh_check, monkeypatch):
+    # Embree itself names the scene's device: a scene made on another device fails the check
+    other = raycast.rtcore.EmbreeDevice()
+    real = rtcore_scene.EmbreeScene
+    monkeypatch.setattr(embree_buffers.rtcore_scene, "EmbreeScene", lambda device: real(other))
+    assert not embree_buffers.available(embree_device())
+
+
+def test_without_embree_loaded_under_a_known_name_the_fast_path_is_off(fresh_check, monkeypatch):
+    monkeypatch.setattr(embree_buffers, "_loaded_embree", lambda: None)
+    embree_buffers._library.cache_clear()
+    try:
+        assert not embree_buffers.available(embree_device())
+    finally:
+        embree_buffers._library.cache_clear()
+
+
+@pytest.mark.parametrize("bad", [[[0, 1, 3]], [[0, -1, 2]]], ids=["past the end", "negative"])
+def test_a_face_index_outside_the_vertices_is_an_error(bad):
+    scene = rtcore_scene.EmbreeScene(embree_device())
+    v = np.eye(3, dtype=np.float32)
+    with pytest.raises(ValueError, match=r"\[0, 3\)"):
+        embree_buffers.add_triangles(scene, v, np.array(bad, np.int32))
