@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path, PurePosixPath
 from typing import Any
 
@@ -101,8 +101,10 @@ class Manifest:
     datasheet: dict[str, str] = field(default_factory=dict)
 
     def to_yaml(self) -> str:
-        doc = asdict(self)
-        doc["sequences"] = [asdict(s) for s in self.sequences]
+        # shallow: the fields are plain values, dicts and lists already, and asdict's deep copy
+        # of a large dataset's records cost as much as emitting them
+        doc = {f.name: getattr(self, f.name) for f in fields(self)}
+        doc["sequences"] = [vars(s).copy() for s in self.sequences]
         return yaml.dump(doc, Dumper=_Dumper, sort_keys=False)
 
 
