@@ -19,7 +19,7 @@ import numpy as np
 
 from skyscan.config import from_dict
 from ..generators.config import GroupConfig, SceneConfig
-from ..generators.layout import random_drone
+from ..generators.catalogue import random_drone
 from ..generators.presets import resolve
 from ..generators.scene import SceneObject
 from ..generators.sequence import generate_frames
@@ -60,7 +60,7 @@ def beam_effect(sensor: str, trials: int, span_m: float = 0.6, height_m: float =
 
     Every beam sees the same placements (drone, azimuth, yaw) and noise seeds.
     """
-    from ..generators.layout import darkened
+    from ..generators.catalogue import darkened
     from ..generators.meshes import primitive
 
     rng = np.random.default_rng(2024)

@@ -15,8 +15,8 @@ from skyscan.errors import LayoutError
 
 from .config import GroupConfig, MotionConfig
 from .confusers import confuser_objects
-from .layout import (boxes_over_time, check_times, keeps_clear, object_meshes, place, random_drone,
-                     random_tree_mesh)
+from .catalogue import object_meshes, random_drone, random_tree_mesh
+from .layout import boxes_over_time, check_times, keeps_clear, place
 from .motion import FlightBox, fly, maneuver_command, ou_command
 from .scene import Body, SceneObject
 from .trajectories import linear, static

@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from skyscan.generators.config import SceneConfig
-from skyscan.generators.layout import random_drone
+from skyscan.generators.catalogue import random_drone
 from skyscan.generators.meshes import REFLECTIVITY
 from skyscan.generators.beam import footprint_pattern
 from skyscan.generators.sweep import SweepGeometry

@@ -10,7 +10,8 @@ from skyscan.errors import ConfigError, LayoutError
 from skyscan.generators import airframes, clutter
 from skyscan.generators.config import GroupConfig, SceneConfig
 from skyscan.generators.confusers import bounds_at
-from skyscan.generators.layout import object_meshes, place, random_drone
+from skyscan.generators.catalogue import object_meshes, random_drone
+from skyscan.generators.layout import place
 from skyscan.generators.presets import resolve
 from skyscan.generators.scenarios import build_objects
 from skyscan.generators.scene import boxes_overlap

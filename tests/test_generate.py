@@ -163,7 +163,7 @@ def test_impossible_layout_is_one_clear_cli_error(tmp_path: Path, capsys):
 
 def test_test_split_shares_no_tree_or_airframe_with_training():
     from skyscan.generators.dataset import plan, splits, test_pools
-    from skyscan.generators.layout import random_drone, random_tree_mesh
+    from skyscan.generators.catalogue import random_drone, random_tree_mesh
 
     cfg, _ = resolve("paper")
     g = cfg.groups[0]

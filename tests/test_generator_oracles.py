@@ -23,7 +23,8 @@ from skyscan.generators.dataset import TRACK_STRIDE
 from skyscan.generators.config import GroupConfig, SceneConfig
 from skyscan.generators.dataset import generate_dataset, splits
 from skyscan.generators.dataset import test_pools as with_test_pools
-from skyscan.generators.layout import object_meshes, place
+from skyscan.generators.catalogue import object_meshes
+from skyscan.generators.layout import place
 from skyscan.generators.presets import resolve
 from skyscan.generators.scenarios import build_objects
 from skyscan.generators.sensors import sensor_model, sweep_rays

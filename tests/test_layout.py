@@ -11,7 +11,8 @@ import pytest
 from skyscan.config import from_dict
 from skyscan.errors import ConfigError, LayoutError
 from skyscan.generators.config import GroupConfig, SceneConfig
-from skyscan.generators.layout import object_meshes, place
+from skyscan.generators.catalogue import object_meshes
+from skyscan.generators.layout import place
 from skyscan.generators.presets import preset_names, resolve
 from skyscan.generators.scenarios import build_objects
 from skyscan.generators.scene import boxes_overlap

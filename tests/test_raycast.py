@@ -11,7 +11,7 @@ from skyscan.generators import raycast
 from skyscan.generators.presets import resolve
 from skyscan.generators.scene import SceneObject
 from skyscan.generators.sequence import generate_frames
-from skyscan.generators.layout import random_drone
+from skyscan.generators.catalogue import random_drone
 from skyscan.generators.scene import box_corners
 from skyscan.generators.sensors import sensor_model, sweep_rays
 from skyscan.generators.trajectories import static
