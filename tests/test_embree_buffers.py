@@ -106,3 +106,18 @@ def test_a_face_index_outside_the_vertices_is_an_error(bad):
     v = np.eye(3, dtype=np.float32)
     with pytest.raises(ValueError, match=r"\[0, 3\)"):
         embree_buffers.add_triangles(scene, v, np.array(bad, np.int32))
+
+
+def test_the_ab_benchmark_runs_over_both_pools():
+    from skyscan.bench import ab_embree_buffers
+    from skyscan.generators.catalogue import _pool_tree
+    from skyscan.generators.config import TEST_POOL_SEED_OFFSET
+    from skyscan.generators.presets import resolve
+
+    out = ab_embree_buffers.main("tiny", 1)
+    sc = resolve("tiny")[0].groups[0].scene
+    args = (sc.tree_height_m, sc.canopy_radius_m, sc.leaf_density_per_m3, sc.leaf_size_m)
+    faces = sum(len(_pool_tree(*args, seed, k).faces) for seed in (sc.tree_pool_seed, sc.tree_pool_seed + TEST_POOL_SEED_OFFSET)
+                for k in range(sc.tree_pool_size))
+    assert out["meshes"] == 2 * sc.tree_pool_size and out["triangles"] == faces
+    assert out["embreex_s"]["min"] > 0 and out["embree_buffers_s"]["min"] > 0 and out["bvh_build_s"] > 0
