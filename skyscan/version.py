@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from importlib import metadata
+#: skyscan's own version, written here only: ``pyproject.toml`` reads it (setuptools' dynamic
+#: ``attr``), so the installed metadata says the same, and no command pays ~30 ms at start-up
+#: for ``importlib.metadata`` to look it up.
+__version__ = "0.1.0"
 
 #: Semver of the MCAP dataset format. Readers accept the same major and refuse another.
 #: 1.1.0 added the ``return`` point field (0 = strongest, 1 = last); 1.0 files read with it 0.
 FORMAT_VERSION = "1.1.0"
-
-try:
-    __version__ = metadata.version("skyscan")
-except metadata.PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0.0.0+unknown"
 
 
 def major(version: str) -> int:
