@@ -9,7 +9,7 @@ metadata record and the resolved config as the attachment ``config.yaml``.
 from .dataset_writer import JOURNAL_NAME, DatasetWriter
 from .manifest import MANIFEST_NAME, SEQUENCES_DIR, Manifest, check_format_version, load_manifest, \
     save_manifest
-from .reader import Dataset, SequenceReader, check_container, open_dataset
+from .reader import Dataset, SequenceReader, check_container
 from .topics import REQUIRED_TOPICS
 from .validate import ValidationReport, validate_dataset
 from .writer import SequenceRecord, SequenceWriter, write_sequence
@@ -17,5 +17,5 @@ from .writer import SequenceRecord, SequenceWriter, write_sequence
 __all__ = [
     "DatasetWriter", "JOURNAL_NAME", "MANIFEST_NAME", "REQUIRED_TOPICS", "SEQUENCES_DIR", "Dataset", "Manifest", "SequenceReader",
     "SequenceRecord", "SequenceWriter", "ValidationReport", "check_container", "check_format_version",
-    "load_manifest", "open_dataset", "save_manifest", "validate_dataset", "write_sequence",
+    "load_manifest", "save_manifest", "validate_dataset", "write_sequence",
 ]

@@ -396,7 +396,3 @@ class Dataset:
             problem = checksum_problem(path, s.sha256)
             if problem:
                 raise ChecksumError(problem)
-
-
-def open_dataset(root: Path) -> Dataset:
-    return Dataset(root)
