@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -138,16 +139,39 @@ def test_a_labels_median_firing_time_is_numpys_median():
     assert _median_ns(np.array([3, 4], np.uint32)) == 3  # (3 + 4) / 2 = 3.5, truncated as int() does
 
 
-def test_perf_workers_times_whole_generate_runs_both_ways(tmp_path: Path):
+def test_perf_workers_alternates_whole_generate_runs_and_derives_its_figures(monkeypatch):
+    # the timings scripted, so the figures can be derived by hand (the real ones depend on load)
+    from skyscan.bench import perf_workers as pw
+
+    walls = iter([0.5, 4.0, 2.5, 0.7, 2.0, 5.0])  # start-up, then the two runs, per repetition
+    calls = []
+
+    def fake_run(cmd):
+        calls.append(cmd)
+        return next(walls), 1.0
+
+    monkeypatch.setattr(pw, "_run", fake_run)
+    res = pw.perf_workers("tiny", workers=2, repeat=2)
+    runs = [c for c in calls if "generate" in c]
+    assert [c[c.index("--workers") + 1] for c in runs] == ["1", "2", "2", "1"]  # the order flips
+    assert all(c[:4] == [sys.executable, "-m", "skyscan.bench.cli", "generate"] and "tiny" in c for c in runs)
+    assert len({c[c.index("--out") + 1] for c in runs}) == 2  # one folder per worker count
+    assert res["wall_s"]["1"] == {"min": 4.0, "median": 4.5, "max": 5.0}
+    assert res["wall_s"]["2"] == {"min": 2.0, "median": 2.25, "max": 2.5}
+    assert res["speedup"] == {"min": 1.6, "median": 2.05, "max": 2.5}  # 4 / 2.5 and 5 / 2, per pair
+    assert res["startup_s"]["median"] == pytest.approx(0.6)
+    # Amdahl: 0.6 s once, the other 3.9 s over 2 workers -> 4.5 / 2.55
+    assert res["speedup_bound_from_startup"] == pytest.approx(4.5 / 2.55)
+
+
+def test_perf_workers_times_whole_generate_runs_both_ways():
     from skyscan.bench.perf_workers import perf_workers
 
     res = perf_workers("tiny", workers=2, repeat=1)
     one, two = res["wall_s"]["1"]["median"], res["wall_s"]["2"]["median"]
     assert res["speedup"]["median"] == pytest.approx(one / two)
-    # each run is a whole process: longer than the bare start-up, and it used CPU
-    assert min(one, two) > res["startup_s"]["min"] > 0
-    assert res["cpu_s"]["1"]["median"] > 0.5 * res["startup_s"]["min"]
-    assert 1.0 <= res["speedup_bound_from_startup"] <= 2.0
+    assert one > 0 and two > 0 and res["startup_s"]["min"] > 0
+    assert res["cpu_s"]["1"]["median"] > 0 and res["cpu_s"]["2"]["median"] > 0
 
 
 def test_perf_workers_names_an_unknown_preset():
