@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -79,18 +80,26 @@ class SceneObject:
     joint: Joint | None = None
     labelled: bool = True
     parts: tuple[SceneObject, ...] = ()
-    _cache: dict = field(default_factory=dict, repr=False)
 
-    def __post_init__(self) -> None:
-        self._cache["moving"] = not self.trajectory.is_static or self.joint is not None
+    # derived values are cached_property: computed on first use into the instance's __dict__ (which
+    # a frozen dataclass still has), and not fields, so dataclasses.replace starts without them
 
     @property
     def class_id(self) -> int:
         return self.mesh.class_id
 
-    @property
+    @cached_property
     def moving(self) -> bool:
-        return self._cache["moving"]
+        return not self.trajectory.is_static or self.joint is not None
+
+    @cached_property
+    def _still_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The one rotation (3, 3) and translation (3,) of an object that does not move."""
+        pos, yaw, _ = self.trajectory.state([0.0])
+        R, c = yaw_matrices(yaw)[0], pos[0]
+        R.setflags(write=False)
+        c.setflags(write=False)
+        return R, c
 
     def pose(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Rotations (N, 3, 3) and translations (N, 3) at times t."""
@@ -100,13 +109,7 @@ class SceneObject:
             Rj, cj = self.joint.local_pose(np.atleast_1d(np.asarray(t, float)))
             return Rz @ Rj, pos + self.scale * np.einsum("nij,nj->ni", Rz, cj)
         if not self.moving:
-            if "pose" not in self._cache:
-                pos, yaw, _ = self.trajectory.state([0.0])
-                R, c = yaw_matrices(yaw)[0], pos[0]
-                R.setflags(write=False)
-                c.setflags(write=False)
-                self._cache["pose"] = (R, c)
-            R, c = self._cache["pose"]
+            R, c = self._still_pose
             n = np.size(t)
             if n == 1:
                 return R[None], c[None]

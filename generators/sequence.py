@@ -120,7 +120,7 @@ def generate_frames(group: GroupConfig, seed: np.random.SeedSequence,
     if objects is None:
         objects = build_objects(rng, group, group.frames * period_s, frame_t)
     if track_offset:
-        objects = [dataclasses.replace(o, track_id=o.track_id + track_offset, _cache={})
+        objects = [dataclasses.replace(o, track_id=o.track_id + track_offset)
                    for o in objects]
     min_r, max_r = range_limits(group, model)
     pose = mount_pose(group)
