@@ -14,7 +14,8 @@ import numpy as np
 from skyscan.rotations import matrix_from_rotvec
 
 from . import meshes
-from .meshes import ObjectMesh, _Builder, _rot_x, _rot_z, _template
+from .meshes import ObjectMesh, _Builder, _rot_x, _rot_z
+from .templates import template
 
 AIRFRAME_KINDS = ("quadcopter", "hexacopter", "octocopter", "fixed_wing", "vtol")
 
@@ -30,18 +31,18 @@ def _add_mesh(b: _Builder, mesh: ObjectMesh) -> None:
 
 
 def _box(b: _Builder, size, centre, r: float, rotation=None) -> None:
-    b.part(_template("box"), size, rotation, centre, reflectivity=r)
+    b.part(template("box"), size, rotation, centre, reflectivity=r)
 
 
 def _rod_x(b: _Builder, radius: float, length: float, start_x: float, y: float, z: float, r: float) -> None:
     """A cylinder along +x from ``start_x``."""
-    b.part(_template("cylinder", 10), (radius, radius, length), _ROT_Y90, (start_x, y, z), reflectivity=r)
+    b.part(template("cylinder", 10), (radius, radius, length), _ROT_Y90, (start_x, y, z), reflectivity=r)
 
 
 def _rotor(b: _Builder, rng: np.random.Generator, centre, prop_r: float, r: float) -> None:
     """A motor and a two-blade propeller above it, horizontal, at ``centre``."""
     cx, cy, cz = centre
-    b.part(_template("cylinder", 8), (0.25 * prop_r, 0.25 * prop_r, 0.06), translation=(cx, cy, cz), reflectivity=r)
+    b.part(template("cylinder", 8), (0.25 * prop_r, 0.25 * prop_r, 0.06), translation=(cx, cy, cz), reflectivity=r)
     _box(b, (2 * prop_r, 0.12 * prop_r, 0.008), (cx, cy, cz + 0.065), r, _rot_z(rng.uniform(0, np.pi)))
 
 
@@ -59,7 +60,7 @@ def _payload(b: _Builder, rng: np.random.Generator, bottom_z: float, r: float) -
     """A gimbal camera (a ball) or a parcel (a box) hung below ``bottom_z``."""
     if rng.random() < 0.5:
         rad = float(rng.uniform(0.04, 0.07))
-        b.part(_template("sphere"), (rad, rad, rad), translation=(0.05, 0, bottom_z - rad), reflectivity=r)
+        b.part(template("sphere"), (rad, rad, rad), translation=(0.05, 0, bottom_z - rad), reflectivity=r)
     else:
         size = rng.uniform(0.1, 0.25, 3) * [1.0, 1.0, 0.7]
         _box(b, size, (0.0, 0.0, bottom_z - 0.02 - size[2] / 2), float(rng.uniform(0.2, 0.8)))

@@ -20,7 +20,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .meshes import ObjectMesh, _Builder, _template
+from .meshes import ObjectMesh, _Builder
+from .templates import template
 from .scene import SceneObject
 from .trajectories import Trajectory
 
@@ -125,7 +126,7 @@ def bird_parts(seed: int, k: int) -> tuple[ObjectMesh, ObjectMesh, ObjectMesh]:
     length = 0.45 * rng.uniform(0.85, 1.15)
     depth = 0.12 * rng.uniform(0.8, 1.2)
     b = _Builder()
-    sphere = _template("sphere")
+    sphere = template("sphere")
     b.part(sphere, (length * 0.38, depth / 2, depth / 2), translation=(0.0, 0, 0), reflectivity=refl)
     head = depth * 0.42
     b.part(sphere, (head * 1.2, head, head), translation=(length * 0.42, 0, depth * 0.15), reflectivity=refl)

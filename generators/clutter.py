@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .meshes import REFLECTIVITY, ObjectMesh, _Builder, _rot_x, _rot_z, _template
+from .meshes import REFLECTIVITY, ObjectMesh, _Builder, _rot_x, _rot_z
+from .templates import template
 
 #: Albedo ranges at 905 nm of the clutter's materials.
 CLUTTER_REFLECTIVITY: dict[str, tuple[float, float]] = {
@@ -32,7 +33,7 @@ def pole(rng: np.random.Generator, height_m: float) -> ObjectMesh:
     """A pole from the ground (z = 0) to ``height_m``, 0.05-0.15 m in radius."""
     b = _Builder()
     rad = float(rng.uniform(0.05, 0.15))
-    b.part(_template("cylinder", 12), (rad, rad, height_m), reflectivity=_r(rng, "pole"))
+    b.part(template("cylinder", 12), (rad, rad, height_m), reflectivity=_r(rng, "pole"))
     return b.build("pole", "pole")
 
 
@@ -43,19 +44,19 @@ def pole_top(rng: np.random.Generator, size_m: float) -> ObjectMesh:
     r = _r(rng, "fixture")
     kind = rng.choice(["crossarm", "camera", "antenna"])
     if kind == "crossarm":
-        b.part(_template("box"), (0.09, size_m, 0.09), translation=(0, 0, 0.045), reflectivity=r)
+        b.part(template("box"), (0.09, size_m, 0.09), translation=(0, 0, 0.045), reflectivity=r)
         n = int(rng.integers(2, 4))
         for y in np.linspace(-0.42, 0.42, n) * size_m:
-            b.part(_template("cylinder", 8), (0.04, 0.04, 0.14), translation=(0, y, 0.09), reflectivity=r)
+            b.part(template("cylinder", 8), (0.04, 0.04, 0.14), translation=(0, y, 0.09), reflectivity=r)
     elif kind == "camera":
-        b.part(_template("box"), (0.06, 0.06, 0.25), translation=(0, 0, 0.125), reflectivity=r)
-        b.part(_template("box"), (size_m, 0.35 * size_m, 0.3 * size_m), _rot_z(rng.uniform(-0.5, 0.5)),
+        b.part(template("box"), (0.06, 0.06, 0.25), translation=(0, 0, 0.125), reflectivity=r)
+        b.part(template("box"), (size_m, 0.35 * size_m, 0.3 * size_m), _rot_z(rng.uniform(-0.5, 0.5)),
                (0.25 * size_m, 0, 0.25 + 0.15 * size_m), reflectivity=r)
     else:
         box = np.array([0.25, 0.2, 0.4]) * size_m
-        b.part(_template("box"), box, translation=(0, 0, box[2] / 2), reflectivity=r)
+        b.part(template("box"), box, translation=(0, 0, box[2] / 2), reflectivity=r)
         for y in (-0.4, 0.4):
-            b.part(_template("cylinder", 6), (0.02, 0.02, 0.6 * size_m), translation=(0, y * size_m, 0.0),
+            b.part(template("cylinder", 6), (0.02, 0.02, 0.6 * size_m), translation=(0, y * size_m, 0.0),
                    reflectivity=r)
     return b.build("pole_top", f"pole_top_{kind}")
 
@@ -69,13 +70,13 @@ def sign(rng: np.random.Generator, size_m: float) -> ObjectMesh:
     x = 0.17  # in front of the widest post
     if shape == "rectangle":
         h = size_m * float(rng.uniform(0.4, 1.0))
-        b.part(_template("box"), (0.03, size_m, h), translation=(x, 0, 0), reflectivity=r)
+        b.part(template("box"), (0.03, size_m, h), translation=(x, 0, 0), reflectivity=r)
     else:
         sections = {"disc": 24, "triangle": 3, "octagon": 8}[str(shape)]
         rad = size_m / 2
         # a flat cylinder turned to face +x: its axis (z) onto x
-        b.part(_template("cylinder", sections), (rad, rad, 0.03), _ROT_Y90, (x - 0.015, 0, 0), reflectivity=r)
-    b.part(_template("box"), (0.04, 0.08, 0.3 * size_m), translation=(x / 2, 0, 0), reflectivity=r)
+        b.part(template("cylinder", sections), (rad, rad, 0.03), _ROT_Y90, (x - 0.015, 0, 0), reflectivity=r)
+    b.part(template("box"), (0.04, 0.08, 0.3 * size_m), translation=(x / 2, 0, 0), reflectivity=r)
     return b.build("sign", f"sign_{shape}")
 
 
@@ -84,11 +85,11 @@ def lamp_head(rng: np.random.Generator, size_m: float) -> ObjectMesh:
     b = _Builder()
     r = _r(rng, "fixture")
     arm = float(rng.uniform(0.3, 1.2))
-    b.part(_template("cylinder", 8), (0.035, 0.035, arm), _ROT_Y90, (0, 0, 0), reflectivity=r)
+    b.part(template("cylinder", 8), (0.035, 0.035, arm), _ROT_Y90, (0, 0, 0), reflectivity=r)
     head = np.array([size_m / 2, size_m * rng.uniform(0.15, 0.25), size_m * rng.uniform(0.06, 0.12)])
     tilt = float(rng.uniform(0.0, 0.2))
     rot = np.array([[np.cos(tilt), 0, np.sin(tilt)], [0, 1, 0], [-np.sin(tilt), 0, np.cos(tilt)]])
-    b.part(_template("sphere"), head, rot, (arm + head[0] * 0.8, 0, 0), reflectivity=r)
+    b.part(template("sphere"), head, rot, (arm + head[0] * 0.8, 0, 0), reflectivity=r)
     return b.build("lamp_head", "lamp_head")
 
 
@@ -97,9 +98,9 @@ def balloon(rng: np.random.Generator, diameter_m: float) -> ObjectMesh:
     b = _Builder()
     r = _r(rng, "balloon")
     rad = diameter_m / 2
-    b.part(_template("sphere"), (rad, rad, 1.15 * rad), reflectivity=r)
+    b.part(template("sphere"), (rad, rad, 1.15 * rad), reflectivity=r)
     k = 0.08 * diameter_m
-    b.part(_template("cone", 8), (k, k, 1.5 * k), _rot_x(np.pi), (0, 0, -1.1 * rad), reflectivity=r)
+    b.part(template("cone", 8), (k, k, 1.5 * k), _rot_x(np.pi), (0, 0, -1.1 * rad), reflectivity=r)
     return b.build("balloon", "balloon")
 
 
@@ -113,7 +114,7 @@ def branch(rng: np.random.Generator, length_m: float) -> ObjectMesh:
                                        [-np.sin(pitch), 0, np.cos(pitch)]]) @ _ROT_Y90
     axis = axis_rot @ [0, 0, 1.0]
     start = -axis * length_m / 2
-    b.part(_template("cylinder", 6), (rad, rad, length_m), axis_rot, start, reflectivity=bark)
+    b.part(template("cylinder", 6), (rad, rad, length_m), axis_rot, start, reflectivity=bark)
     tips = [start + axis * length_m]
     for _ in range(int(rng.integers(2, 5))):
         at = start + axis * length_m * rng.uniform(0.3, 0.9)
@@ -125,7 +126,7 @@ def branch(rng: np.random.Generator, length_m: float) -> ObjectMesh:
         v, c = np.cross(z, d), float(d @ z)
         vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
         rot = np.eye(3) + vx + vx @ vx / (1 + c) if c > -0.999 else _rot_x(np.pi)
-        b.part(_template("cylinder", 5), (0.5 * rad, 0.5 * rad, twig), rot, at, reflectivity=bark)
+        b.part(template("cylinder", 5), (0.5 * rad, 0.5 * rad, twig), rot, at, reflectivity=bark)
         tips.append(at + d * twig)
     leaf = REFLECTIVITY["leaf"]
     for tip in tips:  # a small cluster of leaves at each tip

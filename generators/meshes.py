@@ -88,9 +88,9 @@ class _Builder:
         self.r.append(np.broadcast_to(np.asarray(reflectivity, np.float32), (len(faces),)))
         self.n += len(vertices)
 
-    def part(self, template: tuple[np.ndarray, np.ndarray], scale, rotation=None, translation=(0, 0, 0),
+    def part(self, shape: tuple[np.ndarray, np.ndarray], scale, rotation=None, translation=(0, 0, 0),
              reflectivity: float = 0.5) -> None:
-        v, f = template
+        v, f = shape
         v = v * np.asarray(scale, float)
         if rotation is not None:
             v = v @ np.asarray(rotation).T
@@ -99,10 +99,6 @@ class _Builder:
     def build(self, class_name: str, kind: str) -> ObjectMesh:
         return ObjectMesh(np.concatenate(self.v), np.concatenate(self.f).astype(np.int32),
                           np.concatenate(self.r).astype(np.float32), class_by_name(class_name).id, kind)
-
-
-_template = template  # the builders' name for it
-_torus = torus
 
 
 def _rot_z(a: float) -> np.ndarray:
@@ -133,7 +129,7 @@ def tree(rng: np.random.Generator, height_m: float, canopy_radius_m: float,
     centre = np.array([0.0, 0.0, canopy_base + canopy_h / 2])
     radii = np.array([canopy_radius_m, canopy_radius_m * rng.uniform(0.8, 1.0), canopy_h / 2])
     trunk_r = float(np.clip(0.04 * height_m, 0.08, 0.35))
-    b.part(_template("cylinder", 10), (trunk_r, trunk_r, canopy_base + 0.6 * canopy_h),
+    b.part(template("cylinder", 10), (trunk_r, trunk_r, canopy_base + 0.6 * canopy_h),
            reflectivity=_uniform(rng, REFLECTIVITY["bark"]))
     for _ in range(int(rng.integers(3, 6))):  # main branches into the canopy
         a = rng.uniform(0, 2 * np.pi)
@@ -141,7 +137,7 @@ def tree(rng: np.random.Generator, height_m: float, canopy_radius_m: float,
         length = 0.7 * canopy_radius_m
         rot = _rot_z(a) @ np.array([[np.cos(tilt), 0, np.sin(tilt)], [0, 1, 0], [-np.sin(tilt), 0, np.cos(tilt)]])
         base = (0, 0, canopy_base + rng.uniform(0.1, 0.5) * canopy_h)
-        b.part(_template("cylinder", 6), (0.35 * trunk_r, 0.35 * trunk_r, length), rot, base,
+        b.part(template("cylinder", 6), (0.35 * trunk_r, 0.35 * trunk_r, length), rot, base,
                reflectivity=_uniform(rng, REFLECTIVITY["bark"]))
     volume = 4.0 / 3.0 * np.pi * radii.prod()
     n_leaves = int(leaf_density_per_m3 * volume)
@@ -176,20 +172,20 @@ def primitive(rng: np.random.Generator, kind: str, size_m: float) -> ObjectMesh:
     aspect = rng.uniform(0.5, 1.0, 3)
     if kind == "cube":
         ext = size_m * aspect
-        b.part(_template("box"), ext, translation=(0, 0, ext[2] / 2), reflectivity=r)
+        b.part(template("box"), ext, translation=(0, 0, ext[2] / 2), reflectivity=r)
     elif kind in ("cylinder", "prism"):
         rad, h = size_m * aspect[0] / 2, size_m * aspect[1]
-        b.part(_template("cylinder", 24 if kind == "cylinder" else 3), (rad, rad, h), reflectivity=r)
+        b.part(template("cylinder", 24 if kind == "cylinder" else 3), (rad, rad, h), reflectivity=r)
     elif kind == "pyramid":
         rad, h = size_m * aspect[0] / np.sqrt(2), size_m * aspect[1]
-        b.part(_template("cone", 4), (rad, rad, h), rotation=_rot_z(np.pi / 4), reflectivity=r)
+        b.part(template("cone", 4), (rad, rad, h), rotation=_rot_z(np.pi / 4), reflectivity=r)
     elif kind == "sphere":
         rad = size_m / 2
-        b.part(_template("sphere"), (rad, rad, rad), translation=(0, 0, rad), reflectivity=r)
+        b.part(template("sphere"), (rad, rad, rad), translation=(0, 0, rad), reflectivity=r)
     elif kind == "torus":
         major = size_m / 2 * 0.7
         minor = major * rng.uniform(0.2, 0.45)
-        v, faces = _torus(major, minor)
+        v, faces = torus(major, minor)
         if rng.random() < 0.5:  # standing on its rim rather than lying flat
             v = v @ _rot_x(np.pi / 2).T
         b.add(v - [0, 0, v[:, 2].min()], faces, r)
@@ -214,17 +210,17 @@ def drone(rng: np.random.Generator, span_m: float, rotors: int = 4,
     prop_r = span_m * {4: 0.22, 6: 0.17, 8: 0.13}[rotors]
     arm_len = span_m / 2 - prop_r
     body = np.array([0.28, 0.22, 0.10]) * span_m
-    b.part(_template("box"), body, reflectivity=r)
-    b.part(_template("box"), body * [0.6, 0.6, 0.5], translation=(0, 0, -0.6 * body[2]), reflectivity=r)
+    b.part(template("box"), body, reflectivity=r)
+    b.part(template("box"), body * [0.6, 0.6, 0.5], translation=(0, 0, -0.6 * body[2]), reflectivity=r)
     for k in range(rotors):
         a = (k + 0.5) * 2 * np.pi / rotors
         rot = _rot_z(a)
         tip = rot @ np.array([arm_len, 0, 0])
-        b.part(_template("box"), (arm_len, 0.05 * span_m, 0.03 * span_m), rot, rot @ [arm_len / 2, 0, 0],
+        b.part(template("box"), (arm_len, 0.05 * span_m, 0.03 * span_m), rot, rot @ [arm_len / 2, 0, 0],
                reflectivity=r)
         mr = 0.04 * span_m
-        b.part(_template("cylinder", 8), (mr, mr, 0.06 * span_m), translation=tip, reflectivity=r)
+        b.part(template("cylinder", 8), (mr, mr, 0.06 * span_m), translation=tip, reflectivity=r)
         blade = rng.uniform(0, np.pi)
-        b.part(_template("box"), (2 * prop_r, 0.12 * prop_r, 0.01 * span_m), _rot_z(blade),
+        b.part(template("box"), (2 * prop_r, 0.12 * prop_r, 0.01 * span_m), _rot_z(blade),
                tip + [0, 0, 0.065 * span_m], reflectivity=r)
     return b.build("drone", MULTIROTOR_KINDS[rotors])
