@@ -513,10 +513,7 @@ def run_perf(args: argparse.Namespace) -> int:
     elif args.what == "workers":
         from .perf_workers import perf_workers
 
-        if args.workers < 2:
-            raise NotAvailableError(f"perf workers compares 1 worker with more: --workers must be >= 2, "
-                                    f"got {args.workers}")
-        res = perf_workers(preset=args.preset or "paper", workers=args.workers, repeat=max(args.repeat, 1))
+        res = perf_workers(preset=args.preset or "paper", workers=args.workers, repeat=args.repeat)
         _print(f"perf workers (skyscan generate {res['preset']}, --workers 1 vs {res['workers']}, interleaved run by "
                "run, fresh processes;\n  speedup = wall(1) / wall(W), min/median/max; target >= 1.8 with 2)", res)
     else:

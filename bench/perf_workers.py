@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from skyscan.errors import SkyscanError
+from skyscan.errors import ConfigError, SkyscanError
 
 from ..generators.presets import resolve
 from .perf import spread
@@ -48,7 +48,7 @@ def _run(cmd: list[str]) -> tuple[float, float]:
 def perf_workers(preset: str = "paper", workers: int = 2, repeat: int = 3) -> dict:
     """Interleaved ``generate`` runs with 1 and ``workers`` workers; see the module docstring."""
     if workers < 2:
-        raise ValueError(f"perf workers compares 1 worker with more, got --workers {workers}")
+        raise ConfigError(f"perf workers compares 1 worker with more: --workers must be >= 2, got {workers}")
     resolve(preset)  # an unknown preset fails here, with the presets' own message
     wall: dict[int, list[float]] = {1: [], workers: []}
     cpu: dict[int, list[float]] = {1: [], workers: []}
