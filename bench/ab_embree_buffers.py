@@ -24,6 +24,8 @@ def main(preset: str = "paper", repeat: int = 3) -> dict:
     from embreex.mesh_construction import TriangleMesh
     from threadpoolctl import threadpool_limits
 
+    from skyscan.errors import ConfigError, NotAvailableError
+
     from ..generators import embree_buffers
     from ..generators.catalogue import _pool_tree
     from ..generators.config import TEST_POOL_SEED_OFFSET
@@ -36,9 +38,11 @@ def main(preset: str = "paper", repeat: int = 3) -> dict:
     args = (sc.tree_height_m, sc.canopy_radius_m, sc.leaf_density_per_m3, sc.leaf_size_m)
     trees = [_pool_tree(*args, seed, k) for seed in (sc.tree_pool_seed, sc.tree_pool_seed + TEST_POOL_SEED_OFFSET)
              for k in range(sc.tree_pool_size)]
+    if not trees:
+        raise ConfigError(f"{preset}: its first group draws no trees from a pool (tree_pool_size 0)")
     device = embree_device()
     if not embree_buffers.available(device):
-        raise SystemExit("embree_buffers is not available with this embreex: nothing to compare")
+        raise NotAvailableError("embree_buffers is not available with this embreex: nothing to compare")
     one = np.zeros((1, 3), np.float32), np.array([[1.0, 0.0, 0.0]], np.float32)
 
     def embreex_copy(scene, v32, f):
@@ -76,12 +80,31 @@ def main(preset: str = "paper", repeat: int = 3) -> dict:
             "bvh_build_s": float(np.sum(bvh))}
 
 
-if __name__ == "__main__":
-    argv = sys.argv[1:]
-    out = main(argv[0] if argv else "paper", int(argv[1]) if len(argv) > 1 else 3)
+def _cli(argv: list[str]) -> int:
+    import argparse
+
+    from skyscan.errors import SkyscanError
+
+    p = argparse.ArgumentParser(prog="python -m skyscan.bench.ab_embree_buffers",
+                                description="embreex's TriangleMesh against embree_buffers on a preset's pool trees")
+    p.add_argument("preset", nargs="?", default="paper")
+    p.add_argument("repeat", nargs="?", type=int, default=3)
+    args = p.parse_args(argv)
+    try:
+        if args.repeat < 1:
+            raise SkyscanError(f"repeat must be >= 1, got {args.repeat}")
+        out = main(args.preset, args.repeat)
+    except SkyscanError as e:
+        print(f"ab_embree_buffers: error: {e}", file=sys.stderr)
+        return 1
     fmt = lambda d: " / ".join(f"{d[k]:.4g}" for k in ("min", "median", "max"))  # noqa: E731
     print(f"{out['preset']}: {out['meshes']} pool trees, {out['triangles']} triangles, {out['repeat']} repetitions")
     print(f"  embreex TriangleMesh  {fmt(out['embreex_s'])} s in all (min / median / max over repetitions)")
     print(f"  embree_buffers        {fmt(out['embree_buffers_s'])} s in all")
     print(f"  ratio per mesh        {fmt(out['ratio'])} (embreex / embree_buffers)")
     print(f"  their BVH builds      {out['bvh_build_s']:.3f} s (once, for scale)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_cli(sys.argv[1:]))

@@ -121,3 +121,23 @@ def test_the_ab_benchmark_runs_over_both_pools():
                 for k in range(sc.tree_pool_size))
     assert out["meshes"] == 2 * sc.tree_pool_size and out["triangles"] == faces
     assert out["embreex_s"]["min"] > 0 and out["embree_buffers_s"]["min"] > 0 and out["bvh_build_s"] > 0
+
+
+def test_the_ab_benchmarks_bad_input_is_one_line(tmp_path, capsys):
+    import dataclasses
+
+    from skyscan.bench import ab_embree_buffers
+    from skyscan.config import dump_yaml
+    from skyscan.generators.presets import resolve
+
+    cfg, _ = resolve("tiny")
+    g = cfg.groups[0]
+    no_pool = dataclasses.replace(cfg, groups=(dataclasses.replace(g, scene=dataclasses.replace(g.scene, tree_pool_size=0)),
+                                               *cfg.groups[1:]))
+    path = tmp_path / "no-pool.yaml"
+    path.write_text(dump_yaml(no_pool))
+    for argv, fragment in ((["nope"], "unknown preset 'nope'"), (["tiny", "0"], "repeat must be >= 1, got 0"),
+                           ([str(path), "1"], "draws no trees from a pool")):
+        assert ab_embree_buffers._cli(argv) == 1
+        out, err = capsys.readouterr()
+        assert out == "" and err.count("\n") == 1 and err.startswith("ab_embree_buffers: error: ") and fragment in err, err
