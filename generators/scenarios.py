@@ -13,9 +13,9 @@ import numpy as np
 
 from skyscan.errors import LayoutError
 
+from .catalogue import object_meshes, random_drone, random_tree_mesh
 from .config import GroupConfig, MotionConfig
 from .confusers import confuser_objects
-from .catalogue import object_meshes, random_drone, random_tree_mesh
 from .layout import boxes_over_time, check_times, keeps_clear, place
 from .motion import FlightBox, fly, maneuver_command, ou_command
 from .scene import Body, SceneObject

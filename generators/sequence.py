@@ -25,11 +25,11 @@ from skyscan.rotations import quat_from_matrix, quat_mul, yaw_quat
 
 from .config import GroupConfig, MountConfig
 from .raycast import Hits, cast_ground, cast_moving, cast_statics
-from .sweep import SweepGeometry
 from .returns import Echoes, footprint_echoes, returns
 from .scenarios import build_objects
 from .scene import SceneObject
 from .sensors import SensorModel, sensor_model, sweep_rays
+from .sweep import SweepGeometry
 
 #: Timestamp of a dataset's first sweep (2023-11-14T22:13:20Z), so that viewers show a date.
 EPOCH_NS = 1_700_000_000_000_000_000

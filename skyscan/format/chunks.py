@@ -51,7 +51,7 @@ def iter_chunks(f: BinaryIO, chunks: list[tuple[int, int]], channels: set[int] |
     """The messages of each chunk in turn: a list of (channel id, log time, data) per chunk.
 
     With ``reuse``, a large chunk is decompressed into a buffer that is reused for a later large
-    chunk (a 4 MiB chunk decompresses 1.3-1.6x faster so than into fresh bytes, in a
+    chunk (a 4 MiB chunk decompresses 1.3-1.6x faster that way than into fresh bytes, in a
     micro-benchmark): the views of a chunk are then valid only until the next chunk is asked for,
     and the caller must copy whatever it keeps longer. The buffer goes back to a small per-process
     pool when the generator ends, so a later reader reuses it too. CRC checks as
