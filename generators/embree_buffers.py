@@ -110,8 +110,9 @@ def available(device) -> bool:
 def add_triangles(scene, vertices: np.ndarray, faces: np.ndarray) -> None:
     """Attach the triangles ``faces`` (int (F, 3)) over ``vertices`` (float (V, 3)) to ``scene``.
 
-    Only where :func:`available` said yes. The indices are checked against ``V`` first: Embree
-    reads whatever a stray index points at.
+    Only where :func:`available` said yes. The vertices are written as float32 (NumPy's rounding,
+    as ``astype``); the indices are checked against ``V`` first: Embree reads whatever a stray
+    index points at.
     """
     nv, nt = len(vertices), len(faces)
     if nt == 0:

@@ -96,13 +96,14 @@ class EmbreeMesh:
         # copying loops costs less: it reads every element through Python, so the indexed buffers
         # (3 V + 6 F reads) cost about half the flat ones (9 F) where vertices are shared, and
         # more where they are not (a tree's leaves: V = 3 F)
-        v32 = np.ascontiguousarray(v, np.float32)
         if len(f) and embree_buffers.available(device):
-            embree_buffers.add_triangles(self.scene, v32, f)  # one NumPy copy a buffer
-        elif len(v) > 2 * len(f):
-            TriangleMesh(self.scene, v32[f])
+            embree_buffers.add_triangles(self.scene, v, f)  # one NumPy copy a buffer, to float32
         else:
-            TriangleMesh(self.scene, v32, np.ascontiguousarray(f, np.int32))
+            v32 = np.ascontiguousarray(v, np.float32)
+            if len(v) > 2 * len(f):
+                TriangleMesh(self.scene, v32[f])
+            else:
+                TriangleMesh(self.scene, v32, np.ascontiguousarray(f, np.int32))
         # e1 x e2 and its length written out per coordinate (np.cross's and np.linalg.norm's own
         # arithmetic, without their overhead and their slow reductions along a short axis)
         x, y, z = np.ascontiguousarray(v.T)
