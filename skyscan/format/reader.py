@@ -390,7 +390,7 @@ class Dataset:
     def verify_checksums(self) -> None:
         """Raise :class:`ChecksumError` for the first file whose sha256 differs from the manifest."""
         for s in self.manifest.sequences:
-            path = self.root / SEQUENCES_DIR / s.file
+            path = self._sequences_dir / s.file
             if not path.is_file():
                 raise ManifestError(missing_sequence(self.root, s.file))
             problem = checksum_problem(path, s.sha256)
