@@ -160,3 +160,33 @@ def test_an_unlabelled_dataset_has_empty_tables(tmp_path: Path):
     assert df.empty and list(df.columns) == list(LABEL_COLUMNS)
     assert ds.summary().empty and list(ds.summary().columns) == ["tracks", "labels", "visible",
                                                                  "scanned", "points"]
+
+
+def test_importing_skyscan_loads_neither_numpy_nor_the_reader():
+    # the package's public names load on first use, so `import skyscan` (every plugin and every
+    # command does it) costs milliseconds; a fresh interpreter, as a user's would be
+    import subprocess
+    import sys
+
+    code = ("import sys, skyscan; heavy = [m for m in ('numpy', 'mcap', 'google.protobuf', "
+            "'skyscan.format', 'skyscan.frame') if m in sys.modules]; print(','.join(heavy))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == ""
+
+
+def test_the_lazy_names_are_the_modules_own_objects():
+    import subprocess
+    import sys
+
+    from skyscan import api, frame
+
+    for name, module in (("open", api), ("Frame", frame), ("ObjectLabel", frame), ("Points", frame),
+                         ("SequenceInfo", frame), ("POINT_FIELDS", frame)):
+        assert getattr(skyscan, name) is getattr(module, name)
+        assert name in dir(skyscan)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        skyscan.nope  # noqa: B018
+    # `from skyscan import X` in a fresh interpreter resolves through the same hook
+    code = "from skyscan import Points, open; import skyscan.frame as f; print(Points is f.Points)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "True"
