@@ -190,7 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.set_defaults(func=_cmd_protocol)
 
     pf = sub.add_parser("perf", parents=[common], help="speed benchmarks")
-    pf.add_argument("what", choices=["generate", "segment", "classify", "pipeline", "io", "memory", "workers"])
+    pf.add_argument("what", choices=["generate", "segment", "classify", "pipeline", "io", "memory", "workers",
+                                    "pool"])
     pf.add_argument("--dataset", type=Path, default=None,
                     help="read this dataset (perf io); default: generate a temporary one")
     pf.add_argument("--scans", type=int, default=None, help="how many scans to time")
@@ -200,8 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--subrays", type=int, default=0,
                     help="perf generate: a 2 mrad beam footprint of this many sub-rays (0 = off)")
     pf.add_argument("--detector", type=Path, default=None, help="detector checkpoint (perf pipeline)")
-    pf.add_argument("--preset", default=None, help="perf generate / workers: the preset (default paper)")
-    pf.add_argument("--workers", type=int, default=2, help="perf workers: compared with 1 (default 2)")
+    pf.add_argument("--preset", default=None, help="perf generate / workers / pool: the preset (default paper)")
+    pf.add_argument("--workers", type=int, default=2, help="perf workers: compared with 1; perf pool: the pool's size (default 2)")
     pf.set_defaults(func=_cmd_perf)
     return p
 

@@ -516,6 +516,13 @@ def run_perf(args: argparse.Namespace) -> int:
         res = perf_workers(preset=args.preset or "paper", workers=args.workers, repeat=args.repeat)
         _print(f"perf workers (skyscan generate {res['preset']}, --workers 1 vs {res['workers']}, interleaved run by "
                "run, fresh processes;\n  speedup = wall(1) / wall(W), min/median/max; target >= 1.8 with 2)", res)
+    elif args.what == "pool":
+        from .pool_timeline import main as perf_pool
+
+        res = perf_pool(preset=args.preset or "paper", workers=args.workers, repeat=args.repeat)
+        _print(f"perf pool (generate {res['preset']} with {res['workers']} workers, twice through one pool, each "
+               "repetition a fresh process:\n  where its wall time goes, and the speed-up its parts allow, "
+               "bound = T1 / TW predicted; min/median/max)", res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet")
     if args.json:

@@ -1,5 +1,6 @@
 """Where the wall time of ``skyscan generate --workers W`` goes, measured inside the pool.
 
+    skyscan perf pool [--preset PRESET] [--workers W] [--repeat R] [--json FILE]
     python -m skyscan.bench.pool_timeline [PRESET] [--workers W] [--repeat R] [--json]
 
 ``skyscan perf workers`` times whole commands from outside; this tells what bounds their
@@ -157,7 +158,7 @@ def main(preset: str = "paper", workers: int = 2, repeat: int = 3) -> dict:
     out: dict = {"preset": preset, "workers": workers, "repeat": repeat,
                  "sequences": runs[0]["sequences"], "sequences_pass2": runs[0]["sequences_pass2"]}
     for key in runs[0]:
-        if key.endswith("_s") and key != "busy_s" or key in ("bound", "sequence_ms_pass1", "sequence_ms_pass2"):
+        if (key.endswith("_s") and key != "busy_s") or key in ("bound", "sequence_ms_pass1", "sequence_ms_pass2"):
             out[key] = spread([run[key] for run in runs])
     out["busy_spread_s"] = spread([run["busy_s"][-1] - run["busy_s"][0] for run in runs])
     out["load_average"] = list(os.getloadavg())

@@ -118,6 +118,9 @@ PERF_CASES = [
     (["workers", "--workers", "1"], "--workers must be >= 2, got 1"),
     (["workers", "--repeat", "-1"], "perf workers: --repeat must be >= 1, got -1"),
     (["workers", "--preset", "bogus"], "unknown preset 'bogus'"),
+    (["pool", "--workers", "1"], "a pool needs --workers >= 2, got 1"),
+    (["pool", "--repeat", "0"], "perf pool: --repeat must be >= 1, got 0"),
+    (["pool", "--preset", "bogus"], "unknown preset 'bogus'"),
 ]
 
 
