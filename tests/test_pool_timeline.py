@@ -70,3 +70,17 @@ def test_bad_input_is_one_line(argv, fragment, capsys):
     assert pool_timeline._cli(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("pool_timeline: error: ") and fragment in err[0]
+
+
+def test_skyscan_perf_pool_prints_and_saves_the_figures(tmp_path, capsys):
+    import json
+
+    from skyscan.bench.cli import main
+
+    out = tmp_path / "pool.json"
+    assert main(["perf", "pool", "--preset", "tiny", "--repeat", "1", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("perf pool (generate tiny with 2 workers") and "warmup_s" in text
+    saved = json.loads(out.read_text())
+    assert saved["preset"] == "tiny" and saved["workers"] == 2 and saved["sequences"] == 5
+    assert set(saved["bound"]) == {"min", "median", "max"}
