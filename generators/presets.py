@@ -10,13 +10,15 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import yaml
 
 from skyscan.config import from_dict, merge, read_yaml
 from skyscan.errors import ConfigError
 
-from .config import GeneratorConfig, SceneConfig, SensorConfig
+if TYPE_CHECKING:
+    from .config import GeneratorConfig
 
 
 def preset_names() -> list[str]:
@@ -33,6 +35,8 @@ def _preset_doc(name: str) -> dict:
 
 
 def _resolve_groups(doc: dict, source: str) -> GeneratorConfig:
+    from .config import GeneratorConfig, SceneConfig, SensorConfig  # NumPy: not for the preset list
+
     doc = dict(doc)
     sensor = doc.pop("sensor", {}) or {}
     scene = doc.pop("scene", {}) or {}

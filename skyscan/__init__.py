@@ -6,8 +6,9 @@ hierarchy (:mod:`skyscan.errors`) and the method registry (:mod:`skyscan.registr
 sibling package.
 
 The names below are imported on first use (PEP 562): ``import skyscan`` itself loads only the
-errors and the versions, so a command that never reads a file (``skyscan --help``, ``skyscan
-methods``) does not pay for NumPy, protobuf and the MCAP reader.
+errors and the versions, so code that needs no more (a plugin registering a method, a script
+using the errors or the config loader, ``skyscan --help``) does not pay for NumPy, protobuf and
+the MCAP reader.
 """
 
 from __future__ import annotations

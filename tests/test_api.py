@@ -190,3 +190,17 @@ def test_the_lazy_names_are_the_modules_own_objects():
     code = "from skyscan import Points, open; import skyscan.frame as f; print(Points is f.Points)"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "True"
+
+
+def test_the_command_lines_help_loads_neither_numpy_nor_the_reader():
+    # `skyscan --help` builds every command's parser (the preset names, the Velodyne models): none
+    # of that may need NumPy, protobuf or the MCAP reader
+    import subprocess
+    import sys
+
+    code = ("import contextlib, io, sys\nfrom skyscan.bench.cli import main\n"
+            "try:\n    with contextlib.redirect_stdout(io.StringIO()):\n        main(['--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "print(','.join(m for m in ('numpy', 'mcap', 'google.protobuf', 'skyscan.format') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == ""

@@ -38,7 +38,7 @@ def add_parsers(sub, common: argparse.ArgumentParser) -> None:
     """The ``export`` and ``import`` command groups."""
     from pathlib import Path
 
-    from .velodyne import MODELS
+    from .models import MODELS
 
     ex = sub.add_parser("export", parents=[common], help="write a dataset in another format")
     exs = ex.add_subparsers(dest="format", required=True, metavar="FORMAT")

@@ -25,15 +25,8 @@ import yaml
 from skyscan.errors import ConfigError, FormatError
 from skyscan.frame import Frame
 
+from .models import MODELS
 from .recording import sequence_id, unlabelled_points, write_recording
-
-#: skyscan name -> (velodyne_decoder model name, bundled calibration file or None for the default).
-#: ``hdl64e``: the UT-Austin unit's calibration, the same unit as skyscan's own hdl64e model.
-MODELS: dict[str, tuple[str, str | None]] = {
-    "vlp16": ("VLP16", None), "puck-hires": ("PuckHiRes", None), "hdl32e": ("HDL32E", None),
-    "vlp32c": ("VLP32C", None), "vls128": ("VLS128", None),
-    "hdl64e": ("HDL64E_S2", "HDL-64E_S1-utexas.yml"), "hdl64e-s3": ("HDL64E_S3", None),
-}
 
 PACKET_BYTES = 1206
 DISTANCE_UNIT_M = 0.002  # of the VLP-16 and the HDL-64E
