@@ -39,7 +39,6 @@ def _generate(root: Path) -> Path:
     return root
 
 
-
 def random_access(root: Path, frames: list[int], repeat: int) -> dict:
     from skyscan.api import Dataset, open as open_sequence
     from skyscan.format import SequenceReader

@@ -31,7 +31,6 @@ _STARTUP = ("import skyscan.bench.cli, skyscan.generators.dataset, skyscan.gener
             "embreex.rtcore_scene")
 
 
-
 def _run(cmd: list[str]) -> tuple[float, float]:
     """Wall and CPU (user + system, children included) seconds of one command."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
