@@ -1,7 +1,6 @@
 """Where the wall time of ``skyscan generate --workers W`` goes, measured inside the pool.
 
     skyscan perf pool [--preset PRESET] [--workers W] [--repeat R] [--json FILE]
-    python -m skyscan.bench.pool_timeline [PRESET] [--workers W] [--repeat R] [--json]
 
 ``skyscan perf workers`` times whole commands from outside; this tells what bounds their
 speed-up. Each repetition is a fresh interpreter (so the imports are the ones a user pays) that
@@ -166,41 +165,13 @@ def main(preset: str = "paper", workers: int = 2, repeat: int = 3) -> dict:
 
 
 def _cli(argv: list[str]) -> int:
-    import argparse
-
-    from skyscan.errors import SkyscanError
-
-    if argv[:1] == ["--child"]:
-        print(json.dumps(_child(argv[1], int(argv[2]))))
-        return 0
-    p = argparse.ArgumentParser(prog="python -m skyscan.bench.pool_timeline",
-                                description="where the wall time of a generate pool goes")
-    p.add_argument("preset", nargs="?", default="paper")
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--repeat", type=int, default=3)
-    p.add_argument("--json", action="store_true", help="print the figures as JSON")
-    args = p.parse_args(argv)
-    try:
-        out = main(args.preset, args.workers, args.repeat)
-    except SkyscanError as e:
-        print(f"pool_timeline: error: {e}", file=sys.stderr)
-        return 1
-    if args.json:
-        print(json.dumps(out, indent=2))
-        return 0
-    fmt = lambda d: " / ".join(f"{d[k]:.3g}" for k in ("min", "median", "max"))  # noqa: E731
-    print(f"{out['preset']}: {out['sequences']} sequences, {out['workers']} workers, {out['repeat']} "
-          f"repetitions (min / median / max)")
-    rows = [("imports", "imports_s"), ("fork", "fork_s"), ("warm-up a worker", "warmup_s"),
-            ("scenes, all workers", "scenes_s"), ("finish (manifest)", "finish_s"),
-            ("T1 predicted", "predicted_1_s"), ("TW predicted", "predicted_w_s"),
-            ("TW measured", "measured_w_s"), ("pool loss", "pool_loss_s"),
-            ("busy, last - first worker", "busy_spread_s")]
-    for label, key in rows:
-        print(f"  {label:27s} {fmt(out[key])} s")
-    print(f"  {'a sequence, pass 1 / 2':27s} {fmt(out['sequence_ms_pass1'])} / "
-          f"{fmt(out['sequence_ms_pass2'])} ms (median batch)")
-    print(f"  {'speed-up bound':27s} {fmt(out['bound'])} (T1 / TW predicted)")
+    """One repetition (``--child PRESET W``), run by :func:`main` in a fresh interpreter: its
+    figures as one JSON line. The command users run is ``skyscan perf pool``."""
+    if argv[:1] != ["--child"] or len(argv) != 3:
+        print("usage: skyscan perf pool [--preset P] [--workers W] [--repeat R] (this module is its "
+              "child: --child PRESET W)", file=sys.stderr)
+        return 2
+    print(json.dumps(_child(argv[1], int(argv[2]))))
     return 0
 
 

@@ -1,4 +1,4 @@
-"""``python -m skyscan.bench.pool_timeline``: where a generate pool's wall time goes."""
+"""``skyscan perf pool`` (``bench/pool_timeline.py``): where a generate pool's wall time goes."""
 
 from __future__ import annotations
 
@@ -59,17 +59,6 @@ def test_a_real_pool_writes_every_sequence_in_both_passes():
     assert out["scenes_s"]["max"] <= 2 * out["generate_pass2_s"]["max"]
     assert out["fork_s"]["max"] + out["finish_s"]["max"] < out["generate_s"]["max"]
     assert out["measured_w_s"]["max"] == pytest.approx(out["imports_s"]["max"] + out["generate_s"]["max"])
-
-
-@pytest.mark.parametrize("argv, fragment", [
-    (["tiny", "--workers", "1"], "a pool needs --workers >= 2, got 1"),
-    (["tiny", "--repeat", "0"], "--repeat must be >= 1, got 0"),
-    (["nope"], "unknown preset 'nope'"),
-])
-def test_bad_input_is_one_line(argv, fragment, capsys):
-    assert pool_timeline._cli(argv) == 1
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("pool_timeline: error: ") and fragment in err[0]
 
 
 def test_skyscan_perf_pool_prints_and_saves_the_figures(tmp_path, capsys):
