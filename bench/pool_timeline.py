@@ -146,13 +146,13 @@ def main(preset: str = "paper", workers: int = 2, repeat: int = 3) -> dict:
     resolve(preset)  # an unknown preset fails here, with the presets' own message
     runs = []
     for r in range(repeat):
-        print(f"pool_timeline: repetition {r + 1}/{repeat}, {preset} with {workers} workers ...",
+        print(f"perf pool: repetition {r + 1}/{repeat}, {preset} with {workers} workers ...",
               file=sys.stderr)
         done = subprocess.run([sys.executable, "-m", "skyscan.bench.pool_timeline", "--child", preset,
                                str(workers)], capture_output=True, text=True)
         if done.returncode != 0:
             last = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
-            raise SkyscanError(f"pool_timeline: repetition {r + 1} failed (exit {done.returncode}): {last}")
+            raise SkyscanError(f"perf pool: repetition {r + 1} failed (exit {done.returncode}): {last}")
         runs.append(json.loads(done.stdout))
     out: dict = {"preset": preset, "workers": workers, "repeat": repeat,
                  "sequences": runs[0]["sequences"], "sequences_pass2": runs[0]["sequences_pass2"]}
