@@ -483,6 +483,8 @@ def run_perf(args: argparse.Namespace) -> int:
                                ("--subrays", getattr(args, "subrays", 0), 0)):
         if value is not None and value < least:
             raise ConfigError(f"perf {args.what}: {flag} must be >= {least}, got {value}")
+    if args.json is not None and not Path(args.json).parent.is_dir():  # before minutes of benchmark
+        raise ConfigError(f"perf {args.what}: --json {args.json}: no folder {Path(args.json).parent}")
     if args.what == "generate":
         res = perf_generate(scans=args.scans or 300, repeat=args.repeat, preset=args.preset or "paper",
                             subrays=getattr(args, "subrays", 0))

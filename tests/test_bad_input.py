@@ -121,6 +121,7 @@ PERF_CASES = [
     (["pool", "--workers", "1"], "a pool needs --workers >= 2, got 1"),
     (["pool", "--repeat", "0"], "perf pool: --repeat must be >= 1, got 0"),
     (["pool", "--preset", "bogus"], "unknown preset 'bogus'"),
+    (["pool", "--json", "/no/such/folder/pool.json"], "perf pool: --json /no/such/folder/pool.json: no folder /no/such/folder"),
 ]
 
 
