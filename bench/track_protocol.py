@@ -24,6 +24,7 @@ import numpy as np
 
 from skyscan.errors import SkyscanError
 from skyscan.format import Dataset
+from skyscan.format.atomic import write_text
 from skyscan.frame import Frame
 from skyscan.registry import methods as registry
 from skyscan.taxonomy import DRONE_ID
@@ -100,10 +101,7 @@ def run_protocol(datasets: list[Path], method_names: list[str], detector: Path, 
     total = sum(len(d.sequence_ids) for d in sets) * len(method_names)
     bar = progress(total, "track")
     for name in method_names:
-        try:
-            method = registry.create(name, detector_checkpoint=str(detector), **params)
-        except TypeError as e:  # an unknown --param
-            raise ProtocolError(f"{name}: {e}") from None
+        method = _create(name, detector, params)
         method.fit([])
         per_seq, scores, frame_times = {}, [], []
         for ds in sets:
@@ -147,13 +145,39 @@ def _parse_params(items: list[str]) -> dict[str, Any]:
     return out
 
 
+def _create(name: str, detector: Path, params: dict[str, Any]):
+    """The tracker ``name`` with ``params`` (:class:`ProtocolError` for a parameter it does not take)."""
+    try:
+        return registry.create(name, detector_checkpoint=str(detector), **params)
+    except TypeError as e:  # an unknown --param, or a method that takes no detector
+        raise ProtocolError(f"{name}: {e}") from None
+
+
+def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
+    """Everything the protocol will need, checked before the detector trains (minutes): the
+    methods and their parameters, the datasets, and the folder of ``--json``."""
+    if args.json is not None and not Path(args.json).parent.is_dir():
+        raise ProtocolError(f"--json {args.json}: no folder {Path(args.json).parent}")
+    if not args.detector.is_file():
+        if args.train is None:
+            raise ProtocolError(f"detector checkpoint {args.detector} not found (train one with --train "
+                                "DATASET)")
+        Dataset(args.train)
+    for name in args.methods:
+        _create(name, args.detector, params)
+    for d in args.datasets:
+        Dataset(d)
+
+
 def run_track(args: argparse.Namespace) -> int:
-    if args.train is not None and not args.detector.is_file():
+    params = _parse_params(args.param)
+    check_inputs(args, params)
+    if not args.detector.is_file():
         print(f"track: training the detector on {args.train} -> {args.detector} ...", file=sys.stderr)
         train_detector(args.train, args.detector, seed=args.seed)
-    res = run_protocol(args.datasets, args.methods, args.detector, _parse_params(args.param),
-                       args.threshold_m, args.min_points)
+    res = run_protocol(args.datasets, args.methods, args.detector, params, args.threshold_m,
+                       args.min_points)
     print(format_table(res))
     if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=2))
+        write_text(Path(args.json), json.dumps(res, indent=2) + "\n")
     return 0

@@ -21,3 +21,33 @@ def test_track_rejects_a_malformed_param(tmp_path, capsys):
 def test_perf_pipeline_needs_a_dataset_and_a_detector(capsys):
     assert main(["perf", "pipeline"]) == 1
     assert "--detector" in capsys.readouterr().err
+
+
+def _no_training(monkeypatch):
+    """Record calls to the detector's training instead of training (minutes in a real run)."""
+    import skyscan.bench.track_protocol as tp
+
+    calls = []
+    monkeypatch.setattr(tp, "train_detector", lambda *a, **k: calls.append(a))
+    return calls
+
+
+def test_track_checks_methods_params_datasets_and_json_before_training(dataset, tmp_path, monkeypatch,
+                                                                        capsys):
+    calls = _no_training(monkeypatch)
+    ckpt = str(tmp_path / "new.pt")  # missing: --train would train it first
+    base = ["track", str(dataset), "--detector", ckpt, "--train", str(dataset)]
+    cases = [
+        (["--methods", "kf"], "unknown method 'kf'"),
+        (["--param", "no_such_param=1"], "no_such_param"),
+        (["--json", str(tmp_path / "absent" / "t.json")], "absent"),
+    ]
+    for extra, said in cases:
+        assert main(base + extra) == 1, extra
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and said in err[0], (extra, err)
+    assert main(["track", str(tmp_path / "nowhere"), "--detector", ckpt, "--train", str(dataset)]) == 1
+    assert "nowhere" in capsys.readouterr().err
+    assert main(["track", str(dataset), "--detector", ckpt, "--train", str(tmp_path / "nodata")]) == 1
+    assert "nodata" in capsys.readouterr().err
+    assert calls == []  # none of them got as far as training the detector
