@@ -31,7 +31,7 @@ from ..methods.samples import label_clusters
 from .records import EvalInputs, SequenceTruth
 from .plain import plain
 from .run import TIMINGS_FILE, dataset_sha256, load_run
-from .sections import NEEDS_GROUND_TRUTH, SECTIONS
+from .sections import NEEDS_GROUND_TRUTH, SECTIONS, NotApplicable
 
 METRICS_FILE = "metrics.json"
 TABLES_DIR = "tables"
@@ -145,8 +145,8 @@ def evaluate_run(run_dir: Path, dataset: Path | None = None) -> dict:
             doc[name] = {"available": False, "reason": f"{module} is not installed"}
             continue
         result = fn(inputs)
-        if result is None:
-            doc[name] = {"available": False, "reason": "not applicable to this run"}
+        if result is None or isinstance(result, NotApplicable):
+            doc[name] = {"available": False, "reason": str(result or "not applicable to this run")}
             continue
         doc[name] = result.metrics
         if result.extra:

@@ -1,9 +1,9 @@
 """The sections of ``metrics.json``: each gathers arrays from :class:`~.evaluate.EvalInputs` and
 calls one module of :mod:`skyscan.metrics` (detection, segmentation, tracking, timing).
 
-A section returns None where it does not apply (a detector reports no tracks; a run with drones
-only has no negatives); :func:`.evaluate.evaluate_run` records that, and a section whose metrics
-module is missing, as unavailable.
+A section returns a :class:`NotApplicable` saying why where it does not apply (a run that reports
+no track; a run with drones only has no negatives); :func:`.evaluate.evaluate_run` records that,
+and a section whose metrics module is missing, as unavailable.
 """
 
 from __future__ import annotations
@@ -18,7 +18,11 @@ from skyscan.taxonomy import CLASSES, DRONE_ID
 from .records import EvalInputs, SectionResult, SequenceTruth, metric
 
 
-def timing_section(inputs: EvalInputs) -> SectionResult | None:
+class NotApplicable(str):
+    """Why a section does not apply to a run (``metrics.json`` records it as the reason)."""
+
+
+def timing_section(inputs: EvalInputs) -> SectionResult | NotApplicable | None:
     from ..metrics import timing
 
     t = inputs.timings
@@ -67,7 +71,7 @@ def _trajectory(seq: SequenceTruth) -> dict:
     return {"sequence": seq.sequence_id, "gt": gt, "pred": pred}
 
 
-def tracking_section(inputs: EvalInputs) -> SectionResult | None:
+def tracking_section(inputs: EvalInputs) -> SectionResult | NotApplicable | None:
     """Continuity and MOT scores over the multi-frame sequences with drones (skyscan.metrics.tracking).
 
     Not applicable when the method reports no track at all (a detector) or no sequence has drones.
@@ -76,8 +80,11 @@ def tracking_section(inputs: EvalInputs) -> SectionResult | None:
 
     seqs = [s for s in inputs.sequences if len(s.timestamps_ns) >= 2
             and any((g["class_id"] == DRONE_ID).any() for g in s.gt)]
-    if not seqs or not any(len(t["track_id"]) for s in inputs.sequences for t in s.tracks):
-        return None
+    if not seqs:
+        return NotApplicable("no test sequence of two or more frames has a drone")
+    if not any(len(t["track_id"]) for s in inputs.sequences for t in s.tracks):
+        return NotApplicable(f"the method reported no track in any of the {len(seqs)} sequences with "
+                             "drones (a detection-only method, or a tracker that started none)")
     scores, rows = [], []
     for seq in seqs:
         sc = tracking.evaluate_sequence(_tracking_frames(seq, inputs.protocol),
@@ -113,7 +120,7 @@ def _roc_points(y: np.ndarray, s: np.ndarray, max_points: int = 200) -> dict:
     return {"fpr": fpr.round(5).tolist(), "tpr": tpr.round(5).tolist()}
 
 
-def detection_section(inputs: EvalInputs) -> SectionResult | None:
+def detection_section(inputs: EvalInputs) -> SectionResult | NotApplicable | None:
     """ROC-AUC (with a stratified bootstrap interval), PR-AUC, TPR at 1 % FPR, ROC-AUC per range bin,
     over every predicted cluster of the run (skyscan.metrics.detection). Not applicable without
     both drone and non-drone clusters."""
@@ -123,7 +130,8 @@ def detection_section(inputs: EvalInputs) -> SectionResult | None:
     y = samples["is_drone"].to_numpy(bool)
     s = samples["score"].to_numpy(np.float64)
     if not detection.both_classes(y):
-        return None
+        return NotApplicable(f"the {len(y)} predicted clusters are not both drones and non-drones "
+                             f"({int(y.sum())} drones): ROC-AUC needs both")
     bins = tuple(inputs.protocol["range_bins_m"])
     res = detection.scores(y, s, samples["range_m"].to_numpy(np.float64), bins)
     boot = detection.bootstrap_aucs(y, s, n=inputs.protocol["bootstrap"], seed=0)
@@ -144,7 +152,7 @@ def detection_section(inputs: EvalInputs) -> SectionResult | None:
     return SectionResult(metrics, {"detection_per_sequence": pd.DataFrame(rows)}, {"roc": _roc_points(y, s)})
 
 
-def segmentation_section(inputs: EvalInputs) -> SectionResult | None:
+def segmentation_section(inputs: EvalInputs) -> SectionResult | NotApplicable | None:
     """Under/over-segmentation and panoptic quality of the clusters (skyscan.metrics.segmentation)."""
     from ..metrics import segmentation
 
@@ -177,7 +185,7 @@ def segmentation_section(inputs: EvalInputs) -> SectionResult | None:
                          {"per_class": res["per_class"], "per_range": res["per_range"]})
 
 
-def outputs_section(inputs: EvalInputs) -> SectionResult | None:
+def outputs_section(inputs: EvalInputs) -> SectionResult | NotApplicable | None:
     """What the method put out, needing no ground truth (skyscan.metrics.outputs): the one section
     besides timing that a run on an unlabelled recording can report."""
     from ..metrics import outputs
@@ -195,7 +203,7 @@ def outputs_section(inputs: EvalInputs) -> SectionResult | None:
 
 
 #: (section name, metrics module it needs, function). Sections run in this order.
-SECTIONS: list[tuple[str, str, Callable[[EvalInputs], SectionResult | None]]] = [
+SECTIONS: list[tuple[str, str, Callable[[EvalInputs], SectionResult | NotApplicable | None]]] = [
     ("detection", "skyscan.metrics.detection", detection_section),
     ("segmentation", "skyscan.metrics.segmentation", segmentation_section),
     ("tracking", "skyscan.metrics.tracking", tracking_section),

@@ -13,7 +13,9 @@ import yaml
 
 from skyscan.bench.cli import main
 from skyscan.bench.evaluate import EvaluationError, evaluate_run
+from skyscan.bench.records import EvalInputs, SequenceTruth
 from skyscan.bench.run import RunError, RunSpec, run_method
+from skyscan.bench.sections import NotApplicable, detection_section, tracking_section
 from skyscan.format import Dataset
 from skyscan.format.predictions import read_predictions
 from skyscan.taxonomy import DRONE_ID
@@ -98,7 +100,8 @@ def n_frames(ds: Dataset) -> int:
 def test_a_detector_has_no_tracking_section(tiny_dataset: Path, tmp_path: Path):
     run_method(RunSpec("grid-gauss", tiny_dataset, tmp_path / "r"))
     doc = evaluate_run(tmp_path / "r")
-    assert doc["tracking"] == {"available": False, "reason": "not applicable to this run"}
+    assert doc["tracking"]["available"] is False
+    assert "reported no track" in doc["tracking"]["reason"]
     assert doc["timing"]["segment_p50_ms"]["unit"] == "ms"
 
 
@@ -132,3 +135,30 @@ def test_cli_run_and_evaluate(tiny_dataset: Path, tmp_path: Path, capsys):
     (out / "notes.txt").write_text("mine")
     assert main(argv + ["--overwrite"]) == 1
     assert "not part of a skyscan run; refusing" in capsys.readouterr().err
+
+
+def _truth(frames: int, drone: bool, tracks: int) -> SequenceTruth:
+    gt = {"track_id": np.array([1]), "class_id": np.array([DRONE_ID if drone else 2]),
+          "center_world": np.zeros((1, 3)), "num_points": np.array([20]), "range_m": np.array([10.0])}
+    tr = {"track_id": np.arange(tracks), "position": np.zeros((tracks, 3)),
+          "status": np.array(["confirmed"] * tracks)}
+    return SequenceTruth("s", np.arange(frames, dtype=np.int64), [gt] * frames, [tr] * frames)
+
+
+def _inputs(sequences, is_drone) -> EvalInputs:
+    samples = pd.DataFrame({"is_drone": np.asarray(is_drone, bool), "score": np.linspace(0, 1, len(is_drone)),
+                            "range_m": np.full(len(is_drone), 10.0)})
+    return EvalInputs(samples, sequences, pd.DataFrame(), {})
+
+
+def test_sections_say_why_they_do_not_apply():
+    """Each reason names what is missing: a tracker that started no track is not called a detector,
+    and a test set without multi-frame drone sequences is told apart from both."""
+    no_tracks = tracking_section(_inputs([_truth(5, True, 0)], [True, False]))
+    assert isinstance(no_tracks, NotApplicable)
+    assert "reported no track" in no_tracks and " 1 sequences" in no_tracks
+    single = tracking_section(_inputs([_truth(1, True, 1), _truth(4, False, 1)], [True, False]))
+    assert isinstance(single, NotApplicable) and "two or more frames has a drone" in single
+    one_class = detection_section(_inputs([], [False, False, False]))
+    assert isinstance(one_class, NotApplicable)
+    assert "3 predicted clusters" in one_class and "(0 drones)" in one_class
