@@ -128,17 +128,24 @@ def label_clusters(clusters: np.ndarray, instance: np.ndarray, class_id: np.ndar
     if m == 0:
         z = np.zeros(0, np.int64)
         return ClusterLabels(z, z, np.zeros(0), np.zeros(0, bool))
-    # count (cluster, instance) pairs; the most frequent instance per cluster wins (lowest id on ties)
-    pairs, counts = np.unique(np.stack([c, inst]), axis=1, return_counts=True)
-    order = np.lexsort((pairs[1], -counts, pairs[0]))
-    pc, pi, pn = pairs[0][order], pairs[1][order], counts[order]
+    # count (cluster, instance) pairs, over one int64 key per point ordered as the pairs are (by
+    # cluster, then instance); the most frequent instance per cluster wins (lowest id on ties)
+    ids, inv = np.unique(inst, return_inverse=True)
+    keys, counts = np.unique(c * len(ids) + inv, return_counts=True)
+    pc, pk = np.divmod(keys, len(ids))
+    pi = ids[pk]
+    order = np.lexsort((pi, -counts, pc))
+    pc, pi, pk, pn = pc[order], pi[order], pk[order], counts[order]
     first = np.concatenate([[True], pc[1:] != pc[:-1]])
     major_inst = np.zeros(m, np.int64)
     major_n = np.zeros(m, np.int64)
     major_inst[pc[first]] = pi[first]
     major_n[pc[first]] = pn[first]
-    # class of the majority instance: the class of any of its points (instance 0: class 0)
-    inst_class = dict(zip(inst.tolist(), cls.tolist()))
-    major_cls = np.array([inst_class.get(int(i), 0) if i else 0 for i in major_inst], np.int64)
+    # class of the majority instance: the class of one of its points (instance 0: class 0; a
+    # cluster with no points: 0)
+    inst_class = np.zeros(len(ids), np.int64)
+    inst_class[inv] = cls
+    major_cls = np.zeros(m, np.int64)
+    major_cls[pc[first]] = np.where(pi[first] != 0, inst_class[pk[first]], 0)
     size = np.bincount(c, minlength=m)
     return ClusterLabels(major_inst, major_cls, major_n / np.maximum(size, 1), major_cls == DRONE_ID)

@@ -55,6 +55,13 @@ class InstanceOutcomes:
         return cls(*(np.concatenate([getattr(p, k) for p in parts]) if parts else np.zeros(0) for k in keys))
 
 
+def _sums(index: np.ndarray, xyz: np.ndarray, n: int) -> np.ndarray:
+    """(n, 3) sums of the rows of ``xyz`` per ``index`` (as ``np.add.at``, point by point in order,
+    so the same values; ``bincount`` with weights is ~10x faster)."""
+    return np.stack([np.bincount(index, weights=xyz[:, j], minlength=n) for j in range(3)], axis=1) \
+        if n else np.zeros((0, 3))
+
+
 def match_instances(clusters: np.ndarray, instance: np.ndarray, class_id: np.ndarray,
                     xyz: np.ndarray) -> InstanceOutcomes:
     """Outcome of every ground-truth instance of one frame.
@@ -73,10 +80,12 @@ def match_instances(clusters: np.ndarray, instance: np.ndarray, class_id: np.nda
     k = len(inst_ids)
     clu_n = np.bincount(clusters[clusters >= 0], minlength=int(clusters.max(initial=-1)) + 1)
     m = len(clu_n)
-    # shared points of every (instance, cluster) pair that meets
+    # shared points of every (instance, cluster) pair that meets, counted over one int64 key per
+    # point (ordered as the pairs are: by instance, then cluster); np.unique over the stacked pairs
+    # (axis=1) sorts them as records, ~20x slower on a dense sensor's 10^5 points a frame
     both = clusters >= 0
-    pairs, shared = np.unique(np.stack([inst_inv[both], clusters[both]]), axis=1, return_counts=True)
-    pi, pc = pairs if pairs.size else (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    keys, shared = np.unique(inst_inv[both] * max(m, 1) + clusters[both], return_counts=True)
+    pi, pc = np.divmod(keys, max(m, 1))
     iou = shared / (inst_n[pi] + clu_n[pc] - shared)
     is_obj = inst_ids > 0
     match = (iou > 0.5) & is_obj[pi]
@@ -90,8 +99,7 @@ def match_instances(clusters: np.ndarray, instance: np.ndarray, class_id: np.nda
     outcome = np.where(best_iou > 0, 0, np.where(in_cluster == 0, 3, np.where(most * 2 >= inst_n, 1, 2)))
     cls_of = np.zeros(k, np.int64)
     cls_of[inst_inv] = class_id
-    cen = np.zeros((k, 3))
-    np.add.at(cen, inst_inv, xyz)
+    cen = _sums(inst_inv, xyz, k)
     rng_m = np.linalg.norm(cen / inst_n[:, None], axis=1)
     # clusters matching nothing: false positives, labelled by their majority instance's class
     matched_c = np.zeros(m, bool)
@@ -100,9 +108,7 @@ def match_instances(clusters: np.ndarray, instance: np.ndarray, class_id: np.nda
     order = np.argsort(shared, kind="stable")
     major[pc[order]] = pi[order]  # the last write (largest share) wins
     false = np.flatnonzero(~matched_c)
-    ccen = np.zeros((m, 3))
-    if m:
-        np.add.at(ccen, clusters[both], xyz[both])
+    ccen = _sums(clusters[both], xyz[both], m)
     mf = major[false]
     false_cls = np.where((mf >= 0) & (inst_ids[np.maximum(mf, 0)] > 0), cls_of[np.maximum(mf, 0)], 0)
     sel = is_obj

@@ -59,3 +59,36 @@ def test_ground_scores_by_hand():
     s = ground_scores(np.array([1, 1, 0, 0, 1], bool), np.array([1, 0, 1, 0, 1], bool))
     assert (s["tp"], s["fp"], s["fn"]) == (2, 1, 1)
     assert s["precision"] == pytest.approx(2 / 3) and s["recall"] == pytest.approx(2 / 3)
+
+
+def _random_frame(rng: np.random.Generator):
+    n, m = int(rng.integers(1, 200)), int(rng.integers(0, 9))
+    ids = rng.choice(np.array([0, 1, 9, 12345, 2**32 - 1], np.uint32), size=int(rng.integers(1, 6)), replace=False)
+    inst = rng.choice(ids, n)
+    cls = np.where(inst > 0, inst % 4 + 1, 0).astype(np.uint8)
+    clu = rng.integers(-1, max(m, 1), n)
+    return clu, inst, cls, rng.normal(0, 20, (n, 3)).astype(np.float32)
+
+
+def test_outcomes_against_a_point_by_point_count():
+    """IoU, outcome, size and false-cluster count of random frames (ids up to 2^32 - 1, empty and
+    absent clusters) against sets of point indices compared pair by pair."""
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        clu, inst, cls, xyz = _random_frame(rng)
+        o = match_instances(clu, inst, cls, xyz)
+        objects = sorted(set(inst.tolist()) - {0})
+        members = {c: set(np.flatnonzero(clu == c)) for c in set(clu.tolist()) - {-1}}
+        matched_clusters = set()
+        for k, i in enumerate(objects):
+            pts = set(np.flatnonzero(inst == i))
+            ious = {c: len(pts & s) / len(pts | s) for c, s in members.items()}
+            best = max((v for v in ious.values() if v > 0.5), default=0.0)
+            matched_clusters |= {c for c, v in ious.items() if v > 0.5}
+            most = max((len(pts & s) for s in members.values()), default=0)
+            want = 0 if best else 3 if all(clu[j] < 0 for j in pts) else 1 if 2 * most >= len(pts) else 2
+            assert o.num_points[k] == len(pts) and o.outcome[k] == want
+            assert o.iou[k] == pytest.approx(best)
+            centre = np.asarray(xyz, float)[sorted(pts)].mean(axis=0)
+            assert o.range_m[k] == pytest.approx(np.linalg.norm(centre))
+        assert len(o.false_clusters) == len(set(range(int(clu.max(initial=-1)) + 1)) - matched_clusters)

@@ -148,3 +148,29 @@ def test_cluster_batch_and_majority_labels_by_hand():
     np.testing.assert_array_equal(lab.class_id, [1, 0])
     np.testing.assert_allclose(lab.purity, [2 / 3, 1.0])
     np.testing.assert_array_equal(lab.is_drone, [True, False])
+
+
+def test_majority_labels_against_a_count_per_cluster():
+    """Random frames (ids up to 2^32 - 1, ties, clusters with no points): each cluster's majority
+    instance (the lowest id on a tie), its class and purity, from a Counter per cluster."""
+    from collections import Counter
+
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n = int(rng.integers(1, 150))
+        ids = rng.choice(np.array([0, 3, 8, 40000, 2**32 - 1], np.uint32), size=int(rng.integers(1, 6)),
+                         replace=False)
+        inst = rng.choice(ids, n)
+        cls = np.where(inst > 0, inst % 3 + 1, 0).astype(np.uint8)
+        clusters = rng.integers(-1, int(rng.integers(1, 8)), n)
+        lab = label_clusters(clusters, inst, cls)
+        for c in range(int(clusters.max(initial=-1)) + 1):
+            counts = Counter(inst[clusters == c].tolist())
+            if not counts:
+                assert (lab.instance[c], lab.class_id[c], lab.purity[c]) == (0, 0, 0)
+                continue
+            top = max(counts.values())
+            want = min(i for i, k in counts.items() if k == top)
+            assert lab.instance[c] == want and lab.purity[c] == pytest.approx(top / sum(counts.values()))
+            assert lab.class_id[c] == (want % 3 + 1 if want else 0)
+            assert lab.is_drone[c] == (lab.class_id[c] == 1)
