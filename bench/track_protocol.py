@@ -5,7 +5,8 @@
    ``paper``-style one of another seed: an upright HDL-64E) with its voxel grids in the
    gravity-aligned world orientation, saved as a checkpoint, and loaded by every tracker. The
    tracked scenes (a tilted or dome sensor) are thus never seen in training.
-2. **Tracking.** Each method runs online over every sequence of the given datasets.
+2. **Tracking.** Each method runs online over every sequence of two or more frames of the given
+   datasets (single-frame scenes, such as a mixed dataset's static ones, are skipped and counted).
 3. **Scoring.** Per sequence, the drones' ground truth (label centres moved to the world frame;
    hidden = fewer than ``--min-points`` returns) against the confirmed and coasting tracks, by
    :mod:`skyscan.metrics.tracking`; sequences combine by summing counts.
@@ -87,25 +88,41 @@ def run_sequence(method, ds: Dataset, sid: str, min_points: int) -> tuple[list[T
     return out, times
 
 
+def tracked_sequences(sets: list[Dataset]) -> list[list[str]]:
+    """Per dataset, the sequences of two or more frames: the ones tracking can be scored on (a
+    single-frame scene has no motion to follow). :class:`ProtocolError` if there are none."""
+    frames = [{s.id: s.frames for s in ds.manifest.sequences} for ds in sets]
+    out = [[sid for sid in ds.sequence_ids if n[sid] >= 2] for ds, n in zip(sets, frames)]
+    if not any(out):
+        raise ProtocolError(f"{', '.join(str(ds.root) for ds in sets)}: no sequence of two or more frames "
+                            "to track (single-frame scenes only; a tracking preset such as canopy-pass, "
+                            "maneuver or crossing has them)")
+    return out
+
+
 def run_protocol(datasets: list[Path], method_names: list[str], detector: Path, params: dict[str, Any],
                  threshold_m: float = 1.0, min_points: int = 5) -> dict:
     """Every method over every sequence; per-sequence and combined metrics."""
     if not detector.is_file():
         raise ProtocolError(f"detector checkpoint {detector} not found (train one with --train DATASET)")
     sets = [Dataset(d) for d in datasets]
+    tracked = tracked_sequences(sets)
     result: dict[str, Any] = {"datasets": [str(d) for d in datasets], "detector": str(detector),
                               "params": params, "threshold_m": threshold_m, "min_points": min_points,
                               "metrics": {k: {"direction": v[0], "unit": v[1], "combine": v[2]}
                                           for k, v in METRICS.items()},
+                              "sequences": sum(map(len, tracked)),
+                              "skipped_single_frame": sum(len(d.sequence_ids) for d in sets)
+                              - sum(map(len, tracked)),
                               "methods": {}}
-    total = sum(len(d.sequence_ids) for d in sets) * len(method_names)
+    total = result["sequences"] * len(method_names)
     bar = progress(total, "track")
     for name in method_names:
         method = _create(name, detector, params)
         method.fit([])
         per_seq, scores, frame_times = {}, [], []
-        for ds in sets:
-            for sid in ds.sequence_ids:
+        for ds, sids in zip(sets, tracked):
+            for sid in sids:
                 frames, times = run_sequence(method, ds, sid, min_points)
                 s: SequenceScores = evaluate_sequence(frames, threshold_m)
                 scores.append(s)
@@ -165,8 +182,7 @@ def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
         Dataset(args.train)
     for name in args.methods:
         _create(name, args.detector, params)
-    for d in args.datasets:
-        Dataset(d)
+    tracked_sequences([Dataset(d) for d in args.datasets])
 
 
 def run_track(args: argparse.Namespace) -> int:
@@ -177,6 +193,9 @@ def run_track(args: argparse.Namespace) -> int:
         train_detector(args.train, args.detector, seed=args.seed)
     res = run_protocol(args.datasets, args.methods, args.detector, params, args.threshold_m,
                        args.min_points)
+    if res["skipped_single_frame"]:
+        print(f"track: scored {res['sequences']} sequences of two or more frames; skipped "
+              f"{res['skipped_single_frame']} single-frame scenes", file=sys.stderr)
     print(format_table(res))
     if args.json:
         write_text(Path(args.json), json.dumps(res, indent=2) + "\n")

@@ -51,3 +51,26 @@ def test_track_checks_methods_params_datasets_and_json_before_training(dataset, 
     assert main(["track", str(dataset), "--detector", ckpt, "--train", str(tmp_path / "nodata")]) == 1
     assert "nodata" in capsys.readouterr().err
     assert calls == []  # none of them got as far as training the detector
+
+
+
+def test_track_scores_only_sequences_of_two_or_more_frames(tiny_dataset, tmp_path):
+    """``tiny`` holds 4 single-frame scenes and one 5-frame flight: the protocol tracks the flight
+    and counts the scenes as skipped (it used to stop at the first scene: one frame tells no time)."""
+    from skyscan.bench.track_protocol import run_protocol, train_detector
+
+    ckpt = train_detector(tiny_dataset, tmp_path / "det.pt", epochs=1)
+    res = run_protocol([tiny_dataset], ["rbnn-voxnet-kf"], ckpt, {})
+    assert (res["sequences"], res["skipped_single_frame"]) == (1, 4)
+    assert list(res["methods"]["rbnn-voxnet-kf"]["sequences"]) == [f"{tiny_dataset.name}/linear-00000"]
+
+
+def test_track_refuses_single_frame_scenes_before_training(tmp_path, monkeypatch, capsys):
+    from conftest import write_dataset
+
+    calls = _no_training(monkeypatch)
+    data = write_dataset(tmp_path / "scenes", n_sequences=2, n_frames=1)
+    assert main(["track", str(data), "--detector", str(tmp_path / "d.pt"), "--train", str(data)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no sequence of two or more frames" in err[0] and "scenes" in err[0]
+    assert calls == []
