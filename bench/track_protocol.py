@@ -141,11 +141,14 @@ COLUMNS = ("coverage", "longest_gap_s", "mean_longest_gap_s", "mean_tid_s", "sam
 
 
 def format_table(result: dict) -> str:
-    head = f"{'method':<18}" + "".join(f"{c:>14}" for c in COLUMNS)
-    lines = [head]
+    """The combined scores, a row per method; every column as wide as its name needs, one space
+    apart at least."""
+    first = max([len("method"), *map(len, result["methods"])])
+    widths = [max(8, len(c)) for c in COLUMNS]
+    lines = [f"{'method':<{first}}" + "".join(f" {c:>{w}}" for c, w in zip(COLUMNS, widths))]
     for name, r in result["methods"].items():
         c = r["combined"]
-        lines.append(f"{name:<18}" + "".join(f"{c[k]:>14.3f}" for k in COLUMNS))
+        lines.append(f"{name:<{first}}" + "".join(f" {c[k]:>{w}.3f}" for k, w in zip(COLUMNS, widths)))
     return "\n".join(lines)
 
 

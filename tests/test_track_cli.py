@@ -74,3 +74,14 @@ def test_track_refuses_single_frame_scenes_before_training(tmp_path, monkeypatch
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no sequence of two or more frames" in err[0] and "scenes" in err[0]
     assert calls == []
+
+
+def test_track_table_keeps_every_column_apart():
+    from skyscan.bench.track_protocol import COLUMNS, format_table
+
+    res = {"methods": {"a-long-tracker-name-here": {"combined": {k: 123.456 for k in COLUMNS}},
+                       "kf": {"combined": {k: float("nan") for k in COLUMNS}}}}
+    head, *rows = format_table(res).splitlines()
+    assert head.split() == ["method", *COLUMNS]
+    assert rows[0].split() == ["a-long-tracker-name-here"] + ["123.456"] * len(COLUMNS)
+    assert rows[1].split() == ["kf"] + ["nan"] * len(COLUMNS)
