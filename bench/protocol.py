@@ -191,8 +191,9 @@ def run(protocol: str, dataset: Path, out: Path, method_names: list[str], params
         results["methods"][label] = entry
         _write(out, results, complete=False)  # what is done so far, marked incomplete
         s = entry["summary"]["roc_auc"]
-        log(f"{label}: ROC-AUC {s['mean']:.4f} ± {s['std'] or 0:.4f} (bootstrap 95 % "
-            f"{s.get('bootstrap_95')})")
+        ci = s.get("bootstrap_95")
+        ci_text = f"[{ci[0]:.4f}, {ci[1]:.4f}]" if ci else "none"
+        log(f"{label}: ROC-AUC {s['mean']:.4f} ± {s['std'] or 0:.4f} (bootstrap 95 % {ci_text})")
     results["meta"]["load_average_end"] = list(os.getloadavg())
     results["meta"]["wall_s"] = time.perf_counter() - t_start
     _write(out, results, complete=True)
