@@ -197,6 +197,11 @@ def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | N
     if unknown:
         raise SuiteError(f"suite {suite.suite} has no task {', '.join(unknown)}; tasks: "
                          f"{', '.join(t.name for t in suite.tasks)}")
+    # the methods first: a misspelt --methods fails before minutes of generating datasets
+    names = suite.select_methods(registry.names(), only)
+    if not names:
+        raise SuiteError(f"suite {suite.suite} matches no registered method (patterns "
+                         f"{', '.join(suite.methods)}); see 'skyscan methods'")
     previous = out / "suite.json"
     record = {"suite": suite.suite, "version": suite.version, "sha256": loaded.sha256,
               "frozen": loaded.frozen}
@@ -217,10 +222,6 @@ def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | N
             datasets[(name, seed)] = prepare_dataset(data_dir, d.preset, d.dataset_version, seed,
                                                      executor, workers, log)
     # 2. jobs, skipping finished ones
-    names = suite.select_methods(registry.names(), only)
-    if not names:
-        raise SuiteError(f"suite {suite.suite} matches no registered method (patterns "
-                         f"{', '.join(suite.methods)}); see 'skyscan methods'")
     jobs = plan_jobs(suite, names, datasets, out, tasks)
     statuses: dict[Path, dict] = {}
     todo = []

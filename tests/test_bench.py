@@ -204,3 +204,12 @@ def test_tasks_select_part_of_a_suite(tmp_path: Path, data_dir: Path):
     assert [(s["task"], s["run"]) for s in statuses] == [("main", "s0")]
     assert "Not run in these results." in (write_leaderboard(tmp_path / "r", tmp_path / "lb") and
                                            (tmp_path / "lb" / "README.md").read_text())
+
+
+def test_unknown_methods_fail_before_any_dataset_is_generated(tmp_path: Path):
+    """A misspelt --methods is refused at once, not after generating the suite's datasets."""
+    loaded = load_suite(write_suite(tmp_path / "suite"), allow_unfrozen=True)
+    data = tmp_path / "data"
+    with pytest.raises(SuiteError, match="unknown method.*nosuch; registered: .*rbnn-voxnet"):
+        run_suite(loaded, tmp_path / "results", only=["nosuch"], workers=1, data_dir=data)
+    assert not data.exists() or not any(data.iterdir())
