@@ -26,15 +26,30 @@ def parse_sets(items: list[str], methods: list[str]) -> dict[str, dict]:
     return out
 
 
+def parse_list(option: str, text: str, kind: type, what: str) -> tuple:
+    """``text`` split at commas into positive ``kind`` values; :class:`ProtocolError` naming the
+    option and the value otherwise."""
+    out = []
+    for v in text.split(","):
+        try:
+            x = kind(v)
+        except ValueError:
+            raise ProtocolError(f"{option} {text!r}: {v!r} is not {what}") from None
+        if not x > 0:
+            raise ProtocolError(f"{option} {text!r}: {v!r} must be > 0")
+        out.append(x)
+    return tuple(out)
+
+
 def run_protocol_cli(args: argparse.Namespace) -> int:
     log = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
     names = [m for m in args.methods.split(",") if m]
     if args.which == "segmentation":
         kw = {}
         if args.radii:
-            kw["radii"] = tuple(float(v) for v in args.radii.split(","))
+            kw["radii"] = parse_list("--radii", args.radii, float, "a radius in m")
         if args.min_sizes:
-            kw["min_sizes"] = tuple(int(v) for v in args.min_sizes.split(","))
+            kw["min_sizes"] = parse_list("--min-sizes", args.min_sizes, int, "a whole number of points")
         run_sweep(args.dataset, args.out, log=log, **kw)
     else:
         if args.which == "ablation":

@@ -132,6 +132,22 @@ def test_bad_perf_flags_are_one_line(capsys, args, fragment):
     assert line.startswith("skyscan perf: error: ") and fragment in line, line
 
 
+PROTOCOL_CASES = [
+    (["--radii", "0.5,abc"], "--radii '0.5,abc': 'abc' is not a radius in m"),
+    (["--radii", "0.5,-1"], "--radii '0.5,-1': '-1' must be > 0"),
+    (["--min-sizes", "3,2.5"], "--min-sizes '3,2.5': '2.5' is not a whole number of points"),
+]
+
+
+@pytest.mark.parametrize("args, fragment", PROTOCOL_CASES, ids=[" ".join(c[0]) for c in PROTOCOL_CASES])
+def test_bad_segmentation_sweep_lists_are_one_line(dataset, tmp_path, capsys, args, fragment):
+    out = tmp_path / "sweep.json"
+    assert main(["protocol", "segmentation", "--dataset", str(dataset), "--out", str(out), *args]) == 1
+    line = _one_line(capsys)
+    assert line.startswith("skyscan protocol: error: ") and fragment in line, line
+    assert not out.exists()
+
+
 MANIFEST_CASES = [
     ("seed abc", lambda d: d.update(seed="abc"), "dataset.yaml: seed must be an integer, got str 'abc'"),
     ("frames many", lambda d: d["sequences"][0].update(frames="many"),
