@@ -119,9 +119,11 @@ def rbnn(xyz: np.ndarray, radius: float, min_size: int = 1) -> np.ndarray:
     int32 (N,)
         ``0 .. K-1`` numbered in the order of each cluster's first point; -1 = noise.
     """
-    if not np.isfinite(radius) or radius <= 0:
+    number = (int, float, np.integer, np.floating)
+    if isinstance(radius, bool) or not isinstance(radius, number) or not np.isfinite(radius) or radius <= 0:
         raise SegmentationError(f"radius must be a positive finite number of metres, got {radius!r}")
-    if int(min_size) != min_size or min_size < 1:
+    if isinstance(min_size, bool) or not isinstance(min_size, number) or not np.isfinite(min_size) \
+            or int(min_size) != min_size or min_size < 1:
         raise SegmentationError(f"min_size must be an integer >= 1, got {min_size!r}")
     pts = check_points(xyz)
     n = len(pts)

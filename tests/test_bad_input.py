@@ -132,6 +132,23 @@ def test_bad_perf_flags_are_one_line(capsys, args, fragment):
     assert line.startswith("skyscan perf: error: ") and fragment in line, line
 
 
+RUN_PARAM_CASES = [
+    (["--param", "nosuch=1"], "rbnn-features: no parameter 'nosuch'; it takes radius, min_size"),
+    (["--param", "radius=abc"], "radius must be a positive finite number of metres, got 'abc'"),
+    (["--param", "radius=true"], "radius must be a positive finite number of metres, got True"),
+    (["--param", "min_size=2.5"], "min_size must be an integer >= 1, got 2.5"),
+]
+
+
+@pytest.mark.parametrize("args, fragment", RUN_PARAM_CASES, ids=[" ".join(c[0]) for c in RUN_PARAM_CASES])
+def test_bad_method_params_are_one_line_and_leave_no_run(tiny_dataset, tmp_path, capsys, args, fragment):
+    out = tmp_path / "run"
+    assert main(["run", "rbnn-features", "--dataset", str(tiny_dataset), "--out", str(out), *args]) == 1
+    line = _one_line(capsys)
+    assert line.startswith("skyscan run: error: ") and fragment in line, line
+    assert not (out / "run.yaml").exists()
+
+
 PROTOCOL_CASES = [
     (["--radii", "0.5,abc"], "--radii '0.5,abc': 'abc' is not a radius in m"),
     (["--radii", "0.5,-1"], "--radii '0.5,-1': '-1' must be > 0"),
