@@ -25,6 +25,7 @@ from skyscan.config import config_sha256, dump_yaml, to_dict
 from skyscan.errors import ConfigError, DatasetExistsError, LayoutError, OutputError, SkyscanError
 from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecord, SequenceWriter, \
     load_manifest
+from skyscan.format.dataset_writer import exclusive
 from skyscan.frame import SequenceInfo
 from skyscan.version import FORMAT_VERSION, __version__
 
@@ -181,18 +182,25 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
     on_progress : callable(done, total), optional
         Called after every sequence (including those kept from an interrupted run).
     """
-    config_yaml = dump_yaml(cfg)
-    digest = config_sha256(cfg)
-    if mode == "resume" and (Path(out) / MANIFEST_NAME).is_file():
-        done = load_manifest(Path(out))  # already complete: resuming is a no-op for the same config
-        if done.config != to_dict(cfg):
-            raise DatasetExistsError(f"{out}: is a complete dataset of another config; use --overwrite")
-        if on_progress:
-            on_progress(len(done.sequences), len(done.sequences))
-        return done
     if workers is not None and workers < 1:
         raise ConfigError(f"workers must be >= 1 (or None for one per core), got {workers}")
-    writer = DatasetWriter(Path(out), digest, mode=mode)  # type: ignore[arg-type]
+    with exclusive(Path(out)):  # one writer at a time, whatever the modes
+        if mode == "resume" and (Path(out) / MANIFEST_NAME).is_file():
+            done = load_manifest(Path(out))  # already complete: resuming is a no-op for the same config
+            if done.config != to_dict(cfg):
+                raise DatasetExistsError(f"{out}: is a complete dataset of another config; use --overwrite")
+            if on_progress:
+                on_progress(len(done.sequences), len(done.sequences))
+            return done
+        return _write_dataset(cfg, Path(out), preset, mode, workers, executor, on_progress,
+                              dump_yaml(cfg), config_sha256(cfg))
+
+
+def _write_dataset(cfg: GeneratorConfig, out: Path, preset: str, mode: str, workers: int | None,
+                   executor: Any, on_progress: Callable[[int, int], None] | None, config_yaml: str,
+                   digest: str) -> Manifest:
+    """:func:`generate_dataset`'s writing, with the output folder locked."""
+    writer = DatasetWriter(out, digest, mode=mode)  # type: ignore[arg-type]
     split = splits(cfg)
     test_ids = set(split["test"]) if cfg.disjoint_pools else set()
 

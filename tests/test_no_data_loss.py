@@ -165,3 +165,24 @@ def test_the_manifest_is_written_after_the_sequences_are_flushed(tmp_path: Path,
     monkeypatch.setattr(os, "sync", lambda: seen.append((root / "dataset.yaml").exists()))
     write_dataset(root, n_sequences=1)
     assert seen == [False]
+
+
+@pytest.mark.parametrize("mode", [[], ["--overwrite"], ["--resume"]], ids=["new", "overwrite", "resume"])
+def test_a_folder_another_writer_holds_is_refused_untouched(tmp_path: Path, capsys, mode):
+    """Two writers of one folder would delete or rename each other's files: while one holds it
+    (here this test, as a running ``generate`` does), every mode is refused in one line and the
+    folder is left as it was; once it is released, the same command writes the dataset."""
+    from skyscan.format.dataset_writer import exclusive
+
+    out = tmp_path / "data"
+    if mode:
+        assert main(["generate", "tiny", "--out", str(out), "--no-progress"]) == 0
+    capsys.readouterr()
+    before = _tree(out) if out.exists() else {}
+    with exclusive(out):
+        assert main(["generate", "tiny", "--out", str(out), "--no-progress", *mode]) == 1
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "another skyscan process is writing this dataset folder" in err[0], err
+        assert _tree(out) == before
+    assert main(["generate", "tiny", "--out", str(out), "--no-progress", *mode]) == 0
+    assert validate_dataset(out).problems == []

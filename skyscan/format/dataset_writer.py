@@ -14,9 +14,12 @@ a folder with a parseable skyscan manifest or journal; ``resume`` removes only t
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Literal
 
@@ -30,6 +33,31 @@ from .folder import JOURNAL_NAME, MANIFEST_NAME, SEQUENCES_DIR, TEMP_NAME, forei
 from .manifest import Manifest, SequenceRecord, file_problem, save_manifest
 
 Mode = Literal["new", "overwrite", "resume"]
+
+
+@contextmanager
+def exclusive(root: Path) -> Iterator[None]:
+    """Hold an exclusive lock on the folder ``root`` (made if missing) while the block runs: two
+    writers of one dataset folder, whatever their modes, would delete or rename each other's files.
+    The lock is the folder's own (``flock`` on it), so it leaves nothing behind and dies with the
+    process that held it."""
+    root = Path(root)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        fd = os.open(root, os.O_RDONLY | os.O_DIRECTORY)
+    except FileExistsError:
+        raise OutputError(f"{root}: is a file, not a folder; give the dataset folder to write") from None
+    except OSError as e:
+        raise OutputError(f"{e.filename or root}: cannot write the dataset there ({e.strerror or e})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputError(f"{root}: another skyscan process is writing this dataset folder; wait "
+                              "for it to end (or stop it, then --resume)") from None
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 class DatasetWriter:
