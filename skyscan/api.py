@@ -185,7 +185,16 @@ class Dataset:
             if key not in self._by_id:
                 raise KeyError(f"{self.root}: no sequence {key!r}")
             return self._by_id[key]
-        return self.sequences[key]
+        if isinstance(key, slice):
+            return self.sequences[key]
+        try:
+            return self.sequences[key]
+        except IndexError:
+            raise IndexError(f"{self.root}: sequence {key} out of range ({len(self.sequences)} "
+                             "sequences)") from None
+        except TypeError:
+            raise TypeError(f"sequence key must be an id (str) or a position (int), got "
+                            f"{type(key).__name__}") from None
 
     def __iter__(self) -> Iterator[Sequence]:
         """The sequences in order; each one's file is closed when the loop moves past it."""

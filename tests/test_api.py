@@ -44,6 +44,16 @@ def test_random_access_equals_the_source_frames(big: Path):
             seq[9]
 
 
+def test_a_sequence_out_of_range_names_the_dataset_and_its_count(dataset: Path):
+    with skyscan.open(dataset) as ds:
+        with pytest.raises(IndexError, match=r"sequence 5 out of range \(2 sequences\)") as e:
+            ds[5]
+        assert str(dataset) in str(e.value)
+        with pytest.raises(TypeError, match="an id \\(str\\) or a position \\(int\\), got float"):
+            ds[1.5]
+        assert [s.info.sequence_id for s in ds[0:2]] == [s.info.sequence_id for s in ds]
+
+
 def test_fetching_a_frame_decompresses_only_its_chunks(big: Path, monkeypatch):
     calls: list[list] = []
     real = index_mod.iter_chunk_messages
