@@ -144,6 +144,10 @@ class ObjectDataset(_Lazy):
         ds = self.dataset
         if not ds.labelled:
             raise SkyscanError(f"{self.root}: an unlabelled dataset has no objects to cut out")
+        if isinstance(min_points, bool) or not isinstance(min_points, int) or min_points < 0:
+            raise ValueError(f"min_points must be an integer >= 0, got {min_points!r}")
+        if split:
+            ds.split(split)  # an unknown split is an error, as for FrameDataset, not zero items
         df = ds.labels()
         if split:
             df = df[df["split"] == split]

@@ -71,6 +71,17 @@ def test_object_items_are_the_instance_points(dataset: Path):
     assert len(ObjectDataset(dataset, min_points=43)) == 0
 
 
+def test_object_dataset_refuses_an_unknown_split_and_a_negative_minimum(dataset: Path):
+    import pytest
+
+    from skyscan.errors import ManifestError
+
+    with pytest.raises(ManifestError, match="no split 'tset'; has"):
+        ObjectDataset(dataset, split="tset")  # it gave zero items, where FrameDataset raised
+    with pytest.raises(ValueError, match="min_points must be an integer >= 0, got -3"):
+        ObjectDataset(dataset, min_points=-3)
+
+
 def test_collate_ragged_by_hand():
     a = {"xyz": torch.zeros(3, 3), "intensity": torch.ones(3), "boxes": torch.zeros(2, 7),
          "box_class": torch.tensor([1, 2]), "pose": torch.eye(4), "frame": 0, "sequence": "s"}
