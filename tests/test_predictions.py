@@ -108,3 +108,13 @@ def test_bad_files_are_one_clear_error(tmp_path: Path, dataset: Path):
         read_predictions(cut)
     with pytest.raises(FormatError, match="not a predictions file"):
         read_predictions(dataset / "sequences" / "seq000.mcap")
+
+
+def test_opening_a_predictions_file_as_a_sequence_says_what_it_is(tmp_path: Path):
+    import skyscan
+
+    path = tmp_path / "seq.mcap"
+    with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
+        w.write(_result(1_000, 50, 0))
+    with pytest.raises(FormatError, match="a skyscan predictions file .* read_predictions"):
+        skyscan.open(path)

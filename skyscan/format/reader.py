@@ -166,6 +166,13 @@ class SequenceReader:
             topics[topic] = cid
         missing = [t for t in REQUIRED_TOPICS if t not in topics]
         if missing:
+            from .predictions import DETECTIONS_TOPIC  # here only: predictions imports this module
+
+            if DETECTIONS_TOPIC in topics:
+                raise MissingTopicError(
+                    f"{self.path}: a skyscan predictions file (a run's output), not a sequence file; "
+                    "read it with skyscan.format.predictions.read_predictions, or see it over its "
+                    "dataset with 'skyscan view DATASET --run RUN'")
             raise MissingTopicError(f"{self.path}: missing required topic(s) {', '.join(missing)}")
         for topic in REQUIRED_TOPICS:
             cid = topics[topic]
