@@ -116,5 +116,5 @@ def test_opening_a_predictions_file_as_a_sequence_says_what_it_is(tmp_path: Path
     path = tmp_path / "seq.mcap"
     with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
         w.write(_result(1_000, 50, 0))
-    with pytest.raises(FormatError, match="a skyscan predictions file .* read_predictions"):
+    with pytest.raises(FormatError, match="a skyscan predictions file .*read_predictions"):
         skyscan.open(path)
