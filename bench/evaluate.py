@@ -120,7 +120,8 @@ def evaluate_run(run_dir: Path, dataset: Path | None = None) -> dict:
     protocol = {**DEFAULT_PROTOCOL, **(run.get("protocol") or {})}
     samples, sequences = gather(run, ds, run_dir)
     timings = pd.read_csv(run_dir / TIMINGS_FILE)
-    inputs = EvalInputs(samples, sequences, timings, protocol)
+    inputs = EvalInputs(samples, sequences, timings, protocol,
+                        tracker=(run["method"] or {}).get("tracker") is True)
 
     doc: dict = {"meta": {
         "schema": METRICS_SCHEMA, "skyscan_version": __version__,

@@ -53,12 +53,15 @@ class EvalInputs:
     timings : DataFrame
         ``timings.csv`` of the run.
     protocol : dict
+    tracker : bool
+        The method declares that it tracks (``tracker = True``, recorded in ``run.yaml``).
     """
 
     samples: pd.DataFrame
     sequences: list[SequenceTruth]
     timings: pd.DataFrame
     protocol: dict
+    tracker: bool = False
 
 
 @dataclass

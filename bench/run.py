@@ -290,7 +290,8 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
     record = {
         "run_format": 1,
         "method": {"name": spec.method, "version": method_version(reg.factory), "source": reg.source,
-                   "params": plain(method.get_params())},
+                   "params": plain(method.get_params()),
+                   "tracker": getattr(method, "tracker", False) is True},
         "dataset": {**dataset_record(test_ds), "sequences": test_ids},
         "train": {**dataset_record(train_ds), "sequences": train_ids, "fit_s": round(fit_s, 3),
                   "fit_key": key, "fit_cached": cached is not None},

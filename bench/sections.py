@@ -74,7 +74,8 @@ def _trajectory(seq: SequenceTruth) -> dict:
 def tracking_section(inputs: EvalInputs) -> SectionResult | NotApplicable | None:
     """Continuity and MOT scores over the multi-frame sequences with drones (skyscan.metrics.tracking).
 
-    Not applicable when the method reports no track at all (a detector) or no sequence has drones.
+    Not applicable when no sequence has drones, or the method reports no track at all and does not
+    declare ``tracker = True`` (a detector); a declared tracker that started none scores 0.
     """
     from ..metrics import tracking
 
@@ -82,9 +83,10 @@ def tracking_section(inputs: EvalInputs) -> SectionResult | NotApplicable | None
             and any((g["class_id"] == DRONE_ID).any() for g in s.gt)]
     if not seqs:
         return NotApplicable("no test sequence of two or more frames has a drone")
-    if not any(len(t["track_id"]) for s in inputs.sequences for t in s.tracks):
+    if not inputs.tracker and not any(len(t["track_id"]) for s in inputs.sequences for t in s.tracks):
         return NotApplicable(f"the method reported no track in any of the {len(seqs)} sequences with "
-                             "drones (a detection-only method, or a tracker that started none)")
+                             "drones (a detection-only method, or a tracker that started none and does "
+                             "not declare tracker = True)")
     scores, rows = [], []
     for seq in seqs:
         sc = tracking.evaluate_sequence(_tracking_frames(seq, inputs.protocol),

@@ -78,6 +78,8 @@ class TrackingPipeline(MethodBase):
 
     #: which motion model a subclass tracks with
     motion_model = "ncv"
+    #: it reports tracks: the evaluation scores tracking even where it started none
+    tracker = True
 
     def __init__(self, detector_checkpoint: str | None = None, detector: dict | None = None,
                  detection_threshold: float = 0.5, voxel_m: float = 0.15, template_size_m: float = 1.5,

@@ -16,6 +16,11 @@ The harness calls, per run::
 
 Methods see :class:`skyscan.Frame` and return :class:`skyscan.results.FrameResult`; they never see
 MCAP files.
+
+A method that tracks says so with the class attribute ``tracker = True`` (optional; default
+False). The run records it, and the evaluation then scores tracking on every multi-frame
+sequence with drones even where the method started no track (coverage 0, ranked last) instead of
+calling tracking "not applicable", as it must for a detector.
 """
 
 from __future__ import annotations
@@ -50,6 +55,9 @@ class MethodBase:
 
     Subclasses store every ``__init__`` keyword as an attribute of the same name, unchanged.
     """
+
+    #: whether the method reports tracks (see the module docstring)
+    tracker: bool = False
 
     def get_params(self) -> dict[str, Any]:
         sig = inspect.signature(type(self).__init__)

@@ -4,7 +4,8 @@ scenes and short flights of every scenario in one dataset.
 
 The robustness sweep of issue 13's round 6 found four faults on such data that no preset showed:
 the tracking protocol stopped at the first single-frame scene of a mixed dataset, a tracker that
-started no track was reported as "not applicable", and two bad-parameter paths. This keeps the
+started no track was reported as "not applicable" (trackers now declare ``tracker = True``),
+and two bad-parameter paths. This keeps the
 whole chain working there: generate, validate, run (a detector and a tracker), evaluate, the
 tracking protocol, the Rerun view and the ROS 2 export.
 """
@@ -68,9 +69,8 @@ def test_every_command_on_an_unusual_config(tmp_path: Path, capsys, name):
         track = doc["tracking"]
         if method == "rbnn-features":  # a detector: no track, and the reason says so
             assert track["available"] is False and "reported no track" in track["reason"]
-        elif "reason" in track:  # a tracker that started no track says so, not "a detector"
-            assert "started none" in track["reason"]
-        else:  # a tracker: scored on the 3 flights
+        else:  # a declared tracker: scored on the 3 flights, even if it started no track
+            assert doc["meta"]["method"]["tracker"] is True
             assert track["sequences"]["value"] == 3
 
     report = tmp_path / "track.json"

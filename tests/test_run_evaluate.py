@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import json
 from pathlib import Path
@@ -12,7 +13,7 @@ import pytest
 import yaml
 
 from skyscan.bench.cli import main
-from skyscan.bench.evaluate import EvaluationError, evaluate_run
+from skyscan.bench.evaluate import DEFAULT_PROTOCOL, EvaluationError, evaluate_run
 from skyscan.bench.records import EvalInputs, SequenceTruth
 from skyscan.bench.run import RunError, RunSpec, run_method
 from skyscan.bench.sections import NotApplicable, detection_section, tracking_section
@@ -102,6 +103,7 @@ def test_a_detector_has_no_tracking_section(tiny_dataset: Path, tmp_path: Path):
     doc = evaluate_run(tmp_path / "r")
     assert doc["tracking"]["available"] is False
     assert "reported no track" in doc["tracking"]["reason"]
+    assert doc["meta"]["method"]["tracker"] is False
     assert doc["timing"]["segment_p50_ms"]["unit"] == "ms"
 
 
@@ -148,7 +150,7 @@ def _truth(frames: int, drone: bool, tracks: int) -> SequenceTruth:
 def _inputs(sequences, is_drone) -> EvalInputs:
     samples = pd.DataFrame({"is_drone": np.asarray(is_drone, bool), "score": np.linspace(0, 1, len(is_drone)),
                             "range_m": np.full(len(is_drone), 10.0)})
-    return EvalInputs(samples, sequences, pd.DataFrame(), {})
+    return EvalInputs(samples, sequences, pd.DataFrame(), dict(DEFAULT_PROTOCOL))
 
 
 def test_sections_say_why_they_do_not_apply():
@@ -159,6 +161,9 @@ def test_sections_say_why_they_do_not_apply():
     assert "reported no track" in no_tracks and " 1 sequences" in no_tracks
     single = tracking_section(_inputs([_truth(1, True, 1), _truth(4, False, 1)], [True, False]))
     assert isinstance(single, NotApplicable) and "two or more frames has a drone" in single
+    declared = tracking_section(dataclasses.replace(_inputs([_truth(5, True, 0)], [True, False]), tracker=True))
+    assert not isinstance(declared, NotApplicable)  # a declared tracker that started none scores 0
+    assert declared.metrics["coverage"]["value"] == 0 and declared.metrics["sequences"]["value"] == 1
     one_class = detection_section(_inputs([], [False, False, False]))
     assert isinstance(one_class, NotApplicable)
     assert "3 predicted clusters" in one_class and "(0 drones)" in one_class
