@@ -227,8 +227,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"skyscan {args.command}: error: {where}{e.strerror or e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"skyscan {args.command}: interrupted", file=sys.stderr)
+        print(f"skyscan {args.command}: interrupted{AFTER_INTERRUPT.get(args.command, '')}", file=sys.stderr)
         return 130
+
+
+#: What to do after Ctrl-C, per command that leaves work to finish.
+AFTER_INTERRUPT = {
+    "generate": "; what was written is kept: rerun the command with --resume to complete it",
+    "bench": "; finished jobs are kept: rerun the same command to do the rest",
+    "run": "; the run folder is unfinished (no run.yaml): rerun the command",
+}
 
 
 if __name__ == "__main__":

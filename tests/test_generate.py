@@ -127,6 +127,28 @@ def test_resume_after_a_killed_run_gives_the_uninterrupted_dataset(tmp_path: Pat
                  "--no-progress"]) == 1
 
 
+def test_ctrl_c_says_how_to_resume_and_resume_completes(tmp_path: Path):
+    """SIGINT mid-run: exit 130, one line that names --resume (no traceback), the journal kept; the
+    advised command then completes a valid dataset."""
+    cfg_path = tmp_path / "many.yaml"
+    cfg_path.write_text("preset: tiny\ngroups:\n  - {name: scene, scenario: static, count: 60}\n")
+    out = tmp_path / "stopped"
+    cmd = [sys.executable, "-m", "skyscan.bench.cli", "generate", str(cfg_path), "--out", str(out),
+           "--workers", "1", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    journal = out / ".skyscan-journal.jsonl"
+    deadline = time.time() + 120
+    while _count_lines(journal) < 4 and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGINT)
+    err = proc.communicate(timeout=60)[1].strip().splitlines()
+    assert not (out / "dataset.yaml").exists(), "the run finished before it could be interrupted"
+    assert proc.returncode == 130
+    assert len(err) == 1 and "interrupted" in err[0] and "--resume" in err[0], err
+    assert main(["generate", str(cfg_path), "--out", str(out), "--resume", "--no-progress"]) == 0
+    assert validate_dataset(out, checksums=True).ok
+
+
 def test_resume_refuses_another_config(tmp_path: Path, capsys):
     out = tmp_path / "d"
     cfg, preset = resolve("tiny")
