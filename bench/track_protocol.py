@@ -102,7 +102,7 @@ def tracked_sequences(sets: list[Dataset]) -> list[list[str]]:
 
 def run_protocol(datasets: list[Path], method_names: list[str], detector: Path, params: dict[str, Any],
                  threshold_m: float = 1.0, min_points: int = 5) -> dict:
-    """Every method over every sequence; per-sequence and combined metrics."""
+    """Every method over every sequence of two or more frames; per-sequence and combined metrics."""
     if not detector.is_file():
         raise ProtocolError(f"detector checkpoint {detector} not found (train one with --train DATASET)")
     sets = [Dataset(d) for d in datasets]
