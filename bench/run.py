@@ -16,7 +16,6 @@ for every test sequence ``reset`` and ``step`` through its frames, timing each s
 from __future__ import annotations
 
 import hashlib
-import inspect
 import os
 import platform
 import shutil
@@ -175,18 +174,8 @@ def method_version(factory: Any) -> str:
 
 
 def build_method(name: str, params: dict, seed: int | None) -> Any:
-    """The registered method ``name`` with ``params``, and ``seed`` where it takes one; a parameter
-    it does not take is a :class:`RunError` listing the ones it does."""
-    factory = registry.get(name).factory
-    try:
-        accepted = inspect.signature(factory).parameters
-    except (TypeError, ValueError):  # a factory without a signature: let the call decide
-        accepted = None
-    if accepted is not None and not any(p.kind is p.VAR_KEYWORD for p in accepted.values()):
-        unknown = sorted(set(params) - set(accepted))
-        if unknown:
-            raise RunError(f"{name}: no parameter {', '.join(map(repr, unknown))}; it takes "
-                           f"{', '.join(k for k in accepted if k != 'self') or 'none'}")
+    """The registered method ``name`` with ``params``, and ``seed`` where it takes one (a parameter
+    it does not take is the registry's one-line error)."""
     method = registry.create(name, **params)
     if seed is not None and "seed" in method.get_params() and "seed" not in params:
         method = registry.create(name, **{**params, "seed": seed})

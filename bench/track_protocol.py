@@ -169,7 +169,7 @@ def _create(name: str, detector: Path, params: dict[str, Any]):
     """The tracker ``name`` with ``params`` (:class:`ProtocolError` for a parameter it does not take)."""
     try:
         return registry.create(name, detector_checkpoint=str(detector), **params)
-    except TypeError as e:  # an unknown --param, or a method that takes no detector
+    except TypeError as e:  # one its constructor raises (an unknown parameter is the registry's error)
         raise ProtocolError(f"{name}: {e}") from None
 
 

@@ -16,6 +16,7 @@ methods`` prints them).
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import metadata
@@ -109,8 +110,19 @@ class Registry:
             raise RegistryError(f"unknown method {name!r}; registered: {known}{broken}") from None
 
     def create(self, name: str, **params: Any) -> Any:
-        """Build the method ``name`` with keyword parameters."""
-        return self.get(name).factory(**params)
+        """Build the method ``name`` with keyword parameters; one it does not take is a
+        :class:`RegistryError` listing the ones it does."""
+        factory = self.get(name).factory
+        try:
+            accepted = inspect.signature(factory).parameters
+        except (TypeError, ValueError):  # no signature to read: the call decides
+            accepted = {}
+        if accepted and not any(p.kind is p.VAR_KEYWORD for p in accepted.values()):
+            unknown = sorted(set(params) - set(accepted))
+            if unknown:
+                raise RegistryError(f"{name}: no parameter {', '.join(map(repr, unknown))}; it takes "
+                                    f"{', '.join(k for k in accepted if k != 'self') or 'none'}")
+        return factory(**params)
 
     def names(self) -> list[str]:
         """The names that can be created (a broken one is in :meth:`problems` instead)."""
