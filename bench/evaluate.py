@@ -30,7 +30,7 @@ from skyscan.version import __version__
 from ..methods.samples import label_clusters
 from .records import EvalInputs, SequenceTruth
 from .plain import plain
-from .run import TIMINGS_FILE, dataset_sha256, load_run
+from .run import TIMINGS_FILE, dataset_mismatch, load_run
 from .sections import NEEDS_GROUND_TRUTH, SECTIONS, NotApplicable
 
 METRICS_FILE = "metrics.json"
@@ -114,9 +114,9 @@ def evaluate_run(run_dir: Path, dataset: Path | None = None) -> dict:
     run_dir = Path(run_dir)
     run = load_run(run_dir)
     ds = Dataset(dataset or run["dataset"]["path"])
-    if dataset_sha256(ds) != run["dataset"]["sha256"]:
-        raise EvaluationError(f"{ds.root}: is not the dataset {run_dir} ran on (sha256 "
-                              f"{dataset_sha256(ds)[:12]}…, the run says {run['dataset']['sha256'][:12]}…)")
+    problem = dataset_mismatch(ds, run, run_dir)
+    if problem:
+        raise EvaluationError(problem)
     protocol = {**DEFAULT_PROTOCOL, **(run.get("protocol") or {})}
     samples, sequences = gather(run, ds, run_dir)
     timings = pd.read_csv(run_dir / TIMINGS_FILE)

@@ -298,8 +298,9 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
     return record
 
 
-def load_run(run_dir: Path) -> dict:
-    """``run.yaml`` of a finished run; a clear error for an unfinished or foreign folder."""
+def read_run_record(run_dir: Path) -> dict:
+    """``run.yaml`` as it stands (a mapping; empty if it holds none); a clear error for a missing
+    folder or file, or one that is not YAML. :func:`load_run` also checks it is skyscan's."""
     path = Path(run_dir) / RUN_FILE
     if not Path(run_dir).is_dir():
         raise RunError(f"{run_dir}: no such run folder")
@@ -309,6 +310,24 @@ def load_run(run_dir: Path) -> dict:
         doc = yaml.safe_load(path.read_text())
     except yaml.YAMLError as e:
         raise RunError(f"{path}: not valid YAML ({e})") from None
-    if not isinstance(doc, dict) or "method" not in doc or "dataset" not in doc:
+    return doc if isinstance(doc, dict) else {}
+
+
+def dataset_mismatch(ds: Dataset, run: dict, run_dir: Path) -> str | None:
+    """Why ``ds`` is not the dataset that the run record ``run`` ran on; None if it is, or if the
+    record names no dataset sha256."""
+    want = run.get("dataset", {}).get("sha256") if isinstance(run.get("dataset"), dict) else None
+    got = dataset_sha256(ds)
+    if want is None or str(want) == got:
+        return None
+    return (f"{ds.root}: is not the dataset {run_dir} ran on (sha256 {got[:12]}…, the run says "
+            f"{str(want)[:12]}…)")
+
+
+def load_run(run_dir: Path) -> dict:
+    """``run.yaml`` of a finished run; a clear error for an unfinished or foreign folder."""
+    doc = read_run_record(run_dir)
+    path = Path(run_dir) / RUN_FILE
+    if "method" not in doc or "dataset" not in doc:
         raise RunError(f"{path}: not a skyscan run record (no method or dataset)")
     return doc

@@ -23,7 +23,6 @@ from pathlib import Path
 
 import rerun as rr
 import rerun.blueprint as rrb
-import yaml
 
 from skyscan.errors import FormatError, SkyscanError
 from skyscan.format import Dataset, SequenceReader
@@ -33,7 +32,7 @@ from skyscan.frame import Frame
 from skyscan.results import FrameResult
 from . import rerun_columns as cols
 from .progress import progress
-from .run import RUN_FILE, dataset_sha256
+from .run import RUN_FILE, dataset_mismatch, read_run_record
 
 APPLICATION_ID = "skyscan"
 #: Frames per ``send_columns`` call: bounded memory on long sequences, few calls on short ones.
@@ -54,18 +53,6 @@ class Source:
     path: Path
     frames: int
     predictions: Path | None = None
-
-
-def _run_dataset_sha256(run_dir: Path) -> str | None:
-    """The sha256 of the dataset ``run_dir`` ran on, as ``run.yaml`` records it (None if it records
-    none, as a hand-made run may not)."""
-    try:
-        doc = yaml.safe_load((run_dir / RUN_FILE).read_text())
-    except yaml.YAMLError:
-        return None
-    dataset = doc.get("dataset") if isinstance(doc, dict) else None
-    sha = dataset.get("sha256") if isinstance(dataset, dict) else None
-    return None if sha is None or sha == "" else str(sha)
 
 
 def find_sources(path: Path, run_dir: Path | None = None, sequences: list[str] | None = None) -> list[Source]:
@@ -93,10 +80,9 @@ def find_sources(path: Path, run_dir: Path | None = None, sequences: list[str] |
     if not (run_dir / RUN_FILE).is_file():
         raise ViewError(f"{run_dir}: not a finished run folder (no {RUN_FILE})")
     if ds is not None:  # a run over another dataset would fail frame by frame; say so at once
-        want = _run_dataset_sha256(run_dir)
-        if want and dataset_sha256(ds) != want:
-            raise ViewError(f"{path}: is not the dataset {run_dir} ran on (sha256 {dataset_sha256(ds)[:12]}…, "
-                            f"the run says {str(want)[:12]}…)")
+        problem = dataset_mismatch(ds, read_run_record(run_dir), run_dir)
+        if problem:
+            raise ViewError(problem)
     pred = {s.sequence_id: run_dir / PREDICTIONS_DIR / f"{s.sequence_id}.mcap" for s in found}
     missing = [sid for sid, p in pred.items() if not p.is_file()]
     if sequences and missing:
