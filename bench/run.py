@@ -309,7 +309,7 @@ def read_run_record(run_dir: Path) -> dict:
     try:
         doc = yaml.safe_load(path.read_text())
     except yaml.YAMLError as e:
-        raise RunError(f"{path}: not valid YAML ({e})") from None
+        raise RunError(f"{path}: not valid YAML ({' '.join(str(e).split())})") from None
     return doc if isinstance(doc, dict) else {}
 
 

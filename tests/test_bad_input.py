@@ -41,6 +41,7 @@ YAML_CASES = [
     ("huge", "groups: [{name: scene, count: 2000000}]", "ask for 2000000 sequences; a dataset holds at most 100000"),
     ("train fraction", "train_fraction: 1.5", "train_fraction must be in [0, 1], got 1.5"),
     ("nothing", "groups: [{name: scene, count: 0}]", "groups ask for no sequences (every count is 0)"),
+    ("not yaml", "scene: {drones: [1, 2]", "not valid YAML (while parsing a flow mapping"),
 ]
 
 

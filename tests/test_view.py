@@ -120,6 +120,7 @@ def test_view_of_one_sequence_file(dataset: Path, tmp_path: Path):
     (["--run", "UNFINISHED"], "not a finished run folder"),
     (["--run", "RUN", "--sequence", "seq000"], "no predictions for sequence 'seq000'"),
     (["--run", "OTHER"], "is not the dataset"),
+    (["--run", "BROKEN"], "run.yaml: not valid YAML (while parsing"),
 ])
 def test_bad_input_is_one_error_and_no_file(dataset: Path, tmp_path: Path, capsys, argv, message):
     (tmp_path / "out").mkdir()
@@ -129,8 +130,11 @@ def test_bad_input_is_one_error_and_no_file(dataset: Path, tmp_path: Path, capsy
     (tmp_path / "unfinished" / RUN_FILE).unlink()
     write_run(tmp_path / "other", "seq001", make_frames(seed=1))  # a run record of another dataset
     (tmp_path / "other" / RUN_FILE).write_text("method: hand\ndataset: {sha256: '" + "ab" * 32 + "'}\n")
+    write_run(tmp_path / "broken", "seq001", make_frames(seed=1))
+    (tmp_path / "broken" / RUN_FILE).write_text("method: [\n")
     argv = [a.replace("RUN", str(tmp_path / "run")).replace("UNFINISHED", str(tmp_path / "unfinished"))
-            .replace("OTHER", str(tmp_path / "other")) for a in argv]
+            .replace("OTHER", str(tmp_path / "other")).replace("BROKEN", str(tmp_path / "broken"))
+            for a in argv]
     assert main(["view", str(dataset), "--save", str(out), *argv]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
