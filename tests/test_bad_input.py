@@ -133,37 +133,27 @@ def test_bad_perf_flags_are_one_line(capsys, args, fragment):
     assert line.startswith("skyscan perf: error: ") and fragment in line, line
 
 
-RUN_PARAM_CASES = [
-    (["--param", "nosuch=1"], "rbnn-features: no parameter 'nosuch'; it takes radius, min_size"),
-    (["--param", "radius=abc"], "radius must be a positive finite number of metres, got 'abc'"),
-    (["--param", "radius=true"], "radius must be a positive finite number of metres, got True"),
-    (["--param", "min_size=2.5"], "min_size must be an integer >= 1, got 2.5"),
+#: (command, its flags, the fragment the one line must hold); OUT is what it must not write
+VALUE_CASES = [
+    (["run", "rbnn-features"], ["--param", "nosuch=1"], "rbnn-features: no parameter 'nosuch'; it takes radius, min_size"),
+    (["run", "rbnn-features"], ["--param", "radius=abc"], "radius must be a positive finite number of metres, got 'abc'"),
+    (["run", "rbnn-features"], ["--param", "radius=true"], "radius must be a positive finite number of metres, got True"),
+    (["run", "rbnn-features"], ["--param", "min_size=2.5"], "min_size must be an integer >= 1, got 2.5"),
+    (["protocol", "segmentation"], ["--radii", "0.5,abc"], "--radii '0.5,abc': 'abc' is not a radius in m"),
+    (["protocol", "segmentation"], ["--radii", "0.5,-1"], "--radii '0.5,-1': '-1' must be > 0"),
+    (["protocol", "segmentation"], ["--min-sizes", "3,2.5"], "--min-sizes '3,2.5': '2.5' is not a whole number of points"),
 ]
 
 
-@pytest.mark.parametrize("args, fragment", RUN_PARAM_CASES, ids=[" ".join(c[0]) for c in RUN_PARAM_CASES])
-def test_bad_method_params_are_one_line_and_leave_no_run(tiny_dataset, tmp_path, capsys, args, fragment):
-    out = tmp_path / "run"
-    assert main(["run", "rbnn-features", "--dataset", str(tiny_dataset), "--out", str(out), *args]) == 1
+@pytest.mark.parametrize("command, args, fragment", VALUE_CASES,
+                         ids=[" ".join(c[0][:1] + c[1]) for c in VALUE_CASES])
+def test_bad_method_and_sweep_values_are_one_line_and_write_nothing(tiny_dataset, tmp_path, capsys, command,
+                                                                     args, fragment):
+    out = tmp_path / "out"  # a run folder, or the sweep's JSON
+    assert main([*command, "--dataset", str(tiny_dataset), "--out", str(out), *args]) == 1
     line = _one_line(capsys)
-    assert line.startswith("skyscan run: error: ") and fragment in line, line
-    assert not (out / "run.yaml").exists()
-
-
-PROTOCOL_CASES = [
-    (["--radii", "0.5,abc"], "--radii '0.5,abc': 'abc' is not a radius in m"),
-    (["--radii", "0.5,-1"], "--radii '0.5,-1': '-1' must be > 0"),
-    (["--min-sizes", "3,2.5"], "--min-sizes '3,2.5': '2.5' is not a whole number of points"),
-]
-
-
-@pytest.mark.parametrize("args, fragment", PROTOCOL_CASES, ids=[" ".join(c[0]) for c in PROTOCOL_CASES])
-def test_bad_segmentation_sweep_lists_are_one_line(dataset, tmp_path, capsys, args, fragment):
-    out = tmp_path / "sweep.json"
-    assert main(["protocol", "segmentation", "--dataset", str(dataset), "--out", str(out), *args]) == 1
-    line = _one_line(capsys)
-    assert line.startswith("skyscan protocol: error: ") and fragment in line, line
-    assert not out.exists()
+    assert line.startswith(f"skyscan {command[0]}: error: ") and fragment in line, line
+    assert not (out / "run.yaml").exists() and not out.is_file()
 
 
 MANIFEST_CASES = [
