@@ -24,8 +24,7 @@ from threadpoolctl import threadpool_limits
 from skyscan.config import config_sha256, dump_yaml, to_dict
 from skyscan.errors import ConfigError, DatasetExistsError, LayoutError, OutputError, SkyscanError
 from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecord, SequenceWriter, \
-    load_manifest
-from skyscan.format.dataset_writer import exclusive
+    exclusive, load_manifest
 from skyscan.frame import SequenceInfo
 from skyscan.version import FORMAT_VERSION, __version__
 

@@ -6,7 +6,7 @@ A dataset is a folder with ``dataset.yaml`` and ``sequences/<id>.mcap``; each se
 metadata record and the resolved config as the attachment ``config.yaml``.
 """
 
-from .dataset_writer import JOURNAL_NAME, DatasetWriter
+from .dataset_writer import JOURNAL_NAME, DatasetWriter, exclusive
 from .manifest import MANIFEST_NAME, SEQUENCES_DIR, Manifest, check_format_version, load_manifest, \
     save_manifest
 from .reader import Dataset, SequenceReader, check_container
@@ -17,5 +17,5 @@ from .writer import SequenceRecord, SequenceWriter, write_sequence
 __all__ = [
     "DatasetWriter", "JOURNAL_NAME", "MANIFEST_NAME", "REQUIRED_TOPICS", "SEQUENCES_DIR", "Dataset", "Manifest", "SequenceReader",
     "SequenceRecord", "SequenceWriter", "ValidationReport", "check_container", "check_format_version",
-    "load_manifest", "save_manifest", "validate_dataset", "write_sequence",
+    "exclusive", "load_manifest", "save_manifest", "validate_dataset", "write_sequence",
 ]

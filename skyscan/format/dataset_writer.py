@@ -61,7 +61,8 @@ def exclusive(root: Path) -> Iterator[None]:
 
 
 class DatasetWriter:
-    """Create (or resume) the dataset folder ``root``.
+    """Create (or resume) the dataset folder ``root``; run it under :func:`exclusive` (as
+    ``generate_dataset`` does), so that no second writer acts on the folder meanwhile.
 
     Parameters
     ----------
