@@ -207,6 +207,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+#: What to do after Ctrl-C, per command that leaves work to finish.
+AFTER_INTERRUPT = {
+    "generate": "; what was written is kept: rerun the command with --resume to complete it",
+    "bench": "; finished jobs are kept: rerun the same command to do the rest",
+    "run": "; the run folder is unfinished (no run.yaml): rerun the command",
+}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -229,14 +237,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"skyscan {args.command}: interrupted{AFTER_INTERRUPT.get(args.command, '')}", file=sys.stderr)
         return 130
-
-
-#: What to do after Ctrl-C, per command that leaves work to finish.
-AFTER_INTERRUPT = {
-    "generate": "; what was written is kept: rerun the command with --resume to complete it",
-    "bench": "; finished jobs are kept: rerun the same command to do the rest",
-    "run": "; the run folder is unfinished (no run.yaml): rerun the command",
-}
 
 
 if __name__ == "__main__":
