@@ -193,8 +193,8 @@ def check_result(result: Any, frame: Frame, where: str) -> FrameResult:
     return result
 
 
-def clear_run(out: Path) -> None:
-    """Remove a previous (or interrupted) run in ``out``; refuse a folder that is not one."""
+def check_run_folder(out: Path) -> None:
+    """Refuse an ``out`` that is not a run folder (a file, or a folder holding anything else)."""
     if not out.exists():
         return
     if not out.is_dir():
@@ -203,6 +203,13 @@ def clear_run(out: Path) -> None:
     if foreign:
         raise RunExistsError(f"{out}: holds {', '.join(sorted(foreign)[:3])}, which is not part of a "
                              "skyscan run; refusing to overwrite it")
+
+
+def clear_run(out: Path) -> None:
+    """Remove a previous (or interrupted) run in ``out``; refuse a folder that is not one."""
+    check_run_folder(out)
+    if not out.exists():
+        return
     for name in RUN_ENTRIES:
         p = out / name
         if p.is_dir():
@@ -221,8 +228,9 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
     else:
         train_ids = train_ds.split("train") if "train" in train_ds.manifest.splits else []
     out = Path(spec.out)
-    clear_run(out)
-    (out / PREDICTIONS_DIR).mkdir(parents=True, exist_ok=True)
+    # refused now, cleared only once the method is built and fitted: a bad parameter or a failed
+    # fit leaves an earlier run in ``out`` as it was
+    check_run_folder(out)
     started = datetime.now(timezone.utc)
     reg = registry.get(spec.method)
 
@@ -242,6 +250,8 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
             raise RunError(f"{spec.method}: fit failed: {type(e).__name__}: {e}") from e
         save_fitted(spec.fit_cache, key, method)
     fit_s = time.perf_counter() - t0
+    clear_run(out)
+    (out / PREDICTIONS_DIR).mkdir(parents=True, exist_ok=True)
 
     # 2. every test sequence, frame by frame
     rows: list[dict] = []

@@ -156,6 +156,19 @@ def test_bad_method_and_sweep_values_are_one_line_and_write_nothing(tiny_dataset
     assert not (out / "run.yaml").exists() and not out.is_file()
 
 
+def test_a_bad_value_under_overwrite_keeps_the_finished_run(tiny_dataset, tmp_path, capsys):
+    """``--overwrite`` replaces a finished run only once the new one is built and fitted."""
+    out = tmp_path / "run"
+    assert main(["run", "grid-gauss", "--dataset", str(tiny_dataset), "--out", str(out)]) == 0
+    before = _tree(out)
+    for bad in (["--param", "nosuch=1"], ["--param", "cell_m=-1"]):
+        capsys.readouterr()
+        assert main(["run", "grid-gauss", "--dataset", str(tiny_dataset), "--out", str(out), "--overwrite",
+                     *bad]) == 1
+        _one_line(capsys)
+        assert _tree(out) == before, bad
+
+
 MANIFEST_CASES = [
     ("seed abc", lambda d: d.update(seed="abc"), "dataset.yaml: seed must be an integer, got str 'abc'"),
     ("frames many", lambda d: d["sequences"][0].update(frames="many"),
