@@ -218,6 +218,18 @@ def clear_run(out: Path) -> None:
             p.unlink()
 
 
+def nothing_to_fit_on(train_ds: Dataset, train_ids: list[str]) -> str:
+    """Why a failed fit had nothing to learn from, as a hint to append to its error ('' if it had):
+    an unlabelled training dataset (an imported recording) or no training sequences."""
+    if not train_ds.manifest.labelled:
+        return (f" ({train_ds.root} is unlabelled, an imported recording, so there was nothing to fit "
+                "on: fit on a labelled dataset with --train-dataset)")
+    if not train_ids:
+        return (f" ({train_ds.root} has no train split, so there was nothing to fit on: fit on a "
+                "dataset with one, --train-dataset)")
+    return ""
+
+
 def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
     """Fit and run ``spec.method``; write the run folder ``spec.out`` and return its ``run.yaml``."""
     test_ds = Dataset(spec.dataset)
@@ -244,10 +256,12 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
     else:
         try:
             method.fit(SequenceFrames(train_ds, train_ids))
-        except SkyscanError:
-            raise
         except Exception as e:
-            raise RunError(f"{spec.method}: fit failed: {type(e).__name__}: {e}") from e
+            hint = nothing_to_fit_on(train_ds, train_ids)
+            if isinstance(e, SkyscanError) and not hint:
+                raise
+            what = str(e) if isinstance(e, SkyscanError) else f"{spec.method}: fit failed: {type(e).__name__}: {e}"
+            raise RunError(what + hint) from e
         save_fitted(spec.fit_cache, key, method)
     fit_s = time.perf_counter() - t0
     clear_run(out)

@@ -47,3 +47,27 @@ def test_a_registered_method_runs_on_an_imported_recording(tiny_dataset, tmp_pat
     frames = sum(1 for _ in __import__("skyscan").open(rec)["linear-00000"])
     assert doc["outputs"]["frames"]["value"] == frames == doc["timing"]["frames"]["value"]
     assert doc["outputs"]["detections_per_frame"]["value"] > 0
+
+
+def test_fitting_on_an_unlabelled_recording_says_to_pass_a_labelled_one(tiny_dataset, tmp_path, capsys):
+    """Without --train-dataset a run on an imported recording fits on it, which has no labels: the
+    one error line says so, and no run folder is left behind."""
+    ros2.export_dataset(tiny_dataset, tmp_path / "bags")
+    rec, run = tmp_path / "rec", tmp_path / "run"
+    assert main(["import", "ros2", str(tmp_path / "bags" / "linear-00000"), "--topic", "/lidar/points",
+                 "--out", str(rec)]) == 0
+    capsys.readouterr()
+    assert main(["run", "rbnn-features", "--dataset", str(rec), "--out", str(run)]) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("skyscan run: error: ")
+    assert f"{rec} is unlabelled" in err[0] and "--train-dataset" in err[0]
+    assert not run.exists()
+
+
+def test_the_fit_hint_names_a_missing_train_split(tiny_dataset):
+    from skyscan.bench.run import nothing_to_fit_on
+    from skyscan.format import Dataset
+
+    ds = Dataset(tiny_dataset)
+    assert nothing_to_fit_on(ds, ds.split("train")) == ""
+    assert "has no train split" in nothing_to_fit_on(ds, []) and "--train-dataset" in nothing_to_fit_on(ds, [])
