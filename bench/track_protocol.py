@@ -100,12 +100,28 @@ def tracked_sequences(sets: list[Dataset]) -> list[list[str]]:
     return out
 
 
+def dataset_labels(sets: list[Dataset]) -> list[str]:
+    """What names each dataset's sequences in the per-sequence results: its folder's name, or its
+    path where two datasets share a folder name (``a/data`` and ``b/data``), so that no sequence's
+    scores overwrite another's. :class:`ProtocolError` for a dataset given twice."""
+    seen: dict[Path, Path] = {}
+    for ds in sets:
+        real = ds.root.resolve()
+        if real in seen:
+            raise ProtocolError(f"{ds.root}: given twice (as {seen[real]} too); its sequences would be "
+                                "scored twice")
+        seen[real] = ds.root
+    names = [ds.root.name for ds in sets]
+    return names if len(set(names)) == len(names) else [str(ds.root) for ds in sets]
+
+
 def run_protocol(datasets: list[Path], method_names: list[str], detector: Path, params: dict[str, Any],
                  threshold_m: float = 1.0, min_points: int = 5) -> dict:
     """Every method over every sequence of two or more frames; per-sequence and combined metrics."""
     if not detector.is_file():
         raise ProtocolError(f"detector checkpoint {detector} not found (train one with --train DATASET)")
     sets = [Dataset(d) for d in datasets]
+    labels = dataset_labels(sets)
     tracked = tracked_sequences(sets)
     result: dict[str, Any] = {"datasets": [str(d) for d in datasets], "detector": str(detector),
                               "params": params, "threshold_m": threshold_m, "min_points": min_points,
@@ -121,13 +137,13 @@ def run_protocol(datasets: list[Path], method_names: list[str], detector: Path, 
         method = _create(name, detector, params)
         method.fit([])
         per_seq, scores, frame_times = {}, [], []
-        for ds, sids in zip(sets, tracked):
+        for ds, label, sids in zip(sets, labels, tracked):
             for sid in sids:
                 frames, times = run_sequence(method, ds, sid, min_points)
                 s: SequenceScores = evaluate_sequence(frames, threshold_m)
                 scores.append(s)
                 frame_times += times
-                per_seq[f"{ds.root.name}/{sid}"] = summarize(s)
+                per_seq[f"{label}/{sid}"] = summarize(s)
                 bar.update(1)
         result["methods"][name] = {"combined": summarize(scores), "sequences": per_seq,
                                    "frame_ms_p50": float(np.percentile(frame_times, 50) * 1e3),
@@ -183,9 +199,14 @@ def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
             raise ProtocolError(f"detector checkpoint {args.detector} not found (train one with --train "
                                 "DATASET)")
         Dataset(args.train)
+    twice = sorted({m for m in args.methods if args.methods.count(m) > 1})
+    if twice:
+        raise ProtocolError(f"--methods: {', '.join(twice)} given twice")
     for name in args.methods:
         _create(name, args.detector, params)
-    tracked_sequences([Dataset(d) for d in args.datasets])
+    sets = [Dataset(d) for d in args.datasets]
+    dataset_labels(sets)
+    tracked_sequences(sets)
 
 
 def run_track(args: argparse.Namespace) -> int:

@@ -85,3 +85,32 @@ def test_track_table_keeps_every_column_apart():
     assert head.split() == ["method", *COLUMNS]
     assert rows[0].split() == ["a-long-tracker-name-here"] + ["123.456"] * len(COLUMNS)
     assert rows[1].split() == ["kf"] + ["nan"] * len(COLUMNS)
+
+
+def test_track_keeps_apart_sequences_of_datasets_with_the_same_folder_name(tiny_dataset, tmp_path):
+    """``a/data`` and ``b/data`` both hold ``linear-00000``: each keeps its own scores (keyed by
+    folder name, they overwrote each other and one dataset's results were lost)."""
+    import shutil
+
+    from skyscan.bench.track_protocol import run_protocol, train_detector
+
+    a, b = tmp_path / "a" / "data", tmp_path / "b" / "data"
+    shutil.copytree(tiny_dataset, a)
+    shutil.copytree(tiny_dataset, b)
+    ckpt = train_detector(tiny_dataset, tmp_path / "det.pt", epochs=1)
+    res = run_protocol([a, b], ["rbnn-voxnet-kf"], ckpt, {})
+    assert res["sequences"] == 2
+    assert sorted(res["methods"]["rbnn-voxnet-kf"]["sequences"]) == [f"{a}/linear-00000", f"{b}/linear-00000"]
+
+
+def test_track_refuses_a_dataset_or_a_method_given_twice_before_training(dataset, tmp_path, monkeypatch,
+                                                                         capsys):
+    calls = _no_training(monkeypatch)
+    base = ["track", "--detector", str(tmp_path / "new.pt"), "--train", str(dataset)]
+    assert main(base[:1] + [str(dataset), str(dataset)] + base[1:]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "given twice" in err[0] and str(dataset) in err[0]
+    assert main(base[:1] + [str(dataset)] + base[1:] + ["--methods", "rbnn-voxnet-kf", "rbnn-voxnet-kf"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "rbnn-voxnet-kf given twice" in err[0]
+    assert calls == []
