@@ -40,7 +40,7 @@ from .pointnet import PointNetClassifier, point_sets
 from .rbnn import rbnn
 from .samples import ClusterBatch, ClusterLabels, label_clusters
 from .voxels import VoxelConfig, describe
-from .voxnet import ClassifierError, VoxNetClassifier
+from .voxnet import MIN_STEPS, ClassifierError, VoxNetClassifier
 
 #: Segmentation defaults, chosen on the ``paper`` preset with seed 7 (see the README).
 DEFAULT_RADIUS_M = 1.0
@@ -167,7 +167,7 @@ class RbnnVoxNet(DetectionPipeline):
         σ(r) = sigma0_m + sigma_per_m · r (both 0: no smoothing).
     frame : ``"sensor"`` or ``"world"``
         Orientation of the grids: the sensor's axes, or gravity-aligned (tilted mounts).
-    epochs, batch_size, lr, negatives_per_positive
+    epochs, batch_size, lr, negatives_per_positive, min_steps
         VoxNet training (:class:`~skyscan.methods.voxnet.VoxNetClassifier`).
     """
 
@@ -175,7 +175,7 @@ class RbnnVoxNet(DetectionPipeline):
                  remove_ground: bool = False, grid: int = 32, voxel_m: float = 0.15, scaling: str = "metric",
                  sigma0_m: float = 0.0, sigma_per_m: float = 0.004, frame: str = "sensor", epochs: int = 3,
                  batch_size: int = 32, lr: float = 1e-3, negatives_per_positive: float = 2.0, seed: int = 0,
-                 threads: int = 2):
+                 threads: int = 2, min_steps: int = MIN_STEPS):
         self.radius = radius
         self.min_size = min_size
         self.remove_ground = remove_ground
@@ -191,6 +191,7 @@ class RbnnVoxNet(DetectionPipeline):
         self.negatives_per_positive = negatives_per_positive
         self.seed = seed
         self.threads = threads
+        self.min_steps = min_steps
 
     @property
     def voxel_config(self) -> VoxelConfig:
@@ -206,7 +207,7 @@ class RbnnVoxNet(DetectionPipeline):
     def _make_classifier(self) -> VoxNetClassifier:
         return VoxNetClassifier(epochs=self.epochs, batch_size=self.batch_size, lr=self.lr,
                                 negatives_per_positive=self.negatives_per_positive, seed=self.seed,
-                                threads=self.threads)
+                                threads=self.threads, min_steps=self.min_steps)
 
     def save(self, path: Path) -> None:
         """The trained VoxNet with its config and the pipeline's parameters."""
@@ -265,13 +266,15 @@ class RbnnPointNet(DetectionPipeline):
         See :class:`DetectionPipeline`.
     points : int
         Points per cluster fed to the network.
-    epochs, batch_size, lr, negatives_per_positive
+    epochs, batch_size, lr, negatives_per_positive, min_steps
         :class:`~skyscan.methods.pointnet.PointNetClassifier`.
     """
 
     def __init__(self, radius: float = DEFAULT_RADIUS_M, min_size: int = DEFAULT_MIN_SIZE,
                  remove_ground: bool = False, points: int = 128, epochs: int = 5, batch_size: int = 64,
-                 lr: float = 1e-3, negatives_per_positive: float = 3.0, seed: int = 0, threads: int = 2):
+                 lr: float = 1e-3, negatives_per_positive: float = 3.0, seed: int = 0, threads: int = 2,
+                 min_steps: int = MIN_STEPS):
+        self.min_steps = min_steps
         self.radius = radius
         self.min_size = min_size
         self.remove_ground = remove_ground
@@ -290,4 +293,4 @@ class RbnnPointNet(DetectionPipeline):
     def _make_classifier(self) -> PointNetClassifier:
         return PointNetClassifier(epochs=self.epochs, batch_size=self.batch_size, lr=self.lr,
                                   negatives_per_positive=self.negatives_per_positive, seed=self.seed,
-                                  threads=self.threads)
+                                  threads=self.threads, min_steps=self.min_steps)

@@ -19,7 +19,8 @@ import torch
 from torch import nn
 
 from .samples import ClusterBatch
-from .voxnet import ClassifierError, _check_xy, deterministic_torch, predict_softmax, train_epochs
+from .voxnet import MIN_STEPS, ClassifierError, _check_xy, deterministic_torch, epochs_for, predict_softmax, \
+    train_epochs
 
 
 def point_sets(batch: ClusterBatch, points: int = 128, seed: int = 0) -> np.ndarray:
@@ -77,12 +78,14 @@ class PointNetClassifier:
 
     Parameters
     ----------
-    epochs, batch_size, lr, weight_decay, negatives_per_positive, seed, threads
+    epochs, batch_size, lr, weight_decay, negatives_per_positive, seed, threads, min_steps
         As :class:`~skyscan.methods.voxnet.VoxNetClassifier`.
     """
 
     def __init__(self, epochs: int = 30, batch_size: int = 32, lr: float = 1e-3, weight_decay: float = 1e-4,
-                 negatives_per_positive: float = 3.0, seed: int = 0, threads: int = 2):
+                 negatives_per_positive: float = 3.0, seed: int = 0, threads: int = 2,
+                 min_steps: int = MIN_STEPS):
+        self.min_steps = min_steps
         self.epochs = epochs
         self.batch_size = batch_size
         self.lr = lr
@@ -102,7 +105,9 @@ class PointNetClassifier:
             net = PointNet()
             opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
             xt, yt = torch.from_numpy(X), torch.from_numpy(y)
-            self.loss_history_ = train_epochs(net, opt, xt, yt, y, self.epochs, self.batch_size,
+            self.epochs_trained_ = epochs_for(y, self.epochs, self.batch_size, self.negatives_per_positive,
+                                              self.min_steps)
+            self.loss_history_ = train_epochs(net, opt, xt, yt, y, self.epochs_trained_, self.batch_size,
                                               self.negatives_per_positive, rng,
                                               lambda xb: _rotate_z(xb, gen), min_batch=2)
         self.net_ = net

@@ -81,6 +81,13 @@ def torch_threads(threads: int) -> Iterator[None]:
         torch.set_num_threads(old)
 
 
+#: Default of the classifiers' ``min_steps``. Below the steps of every protocol and suite the
+#: README reports (VoxNet: 51-75 on the ``paper`` and ``hard`` protocols, PointNet 60-70), so it
+#: changes none of them; enough on the small training sets of the robustness sweep (a few dozen
+#: drones), whose scores otherwise stayed below 0.5.
+MIN_STEPS = 45
+
+
 def balanced_epoch(y: np.ndarray, negatives_per_positive: float, rng: np.random.Generator) -> np.ndarray:
     """One epoch's sample order: every positive, plus ``negatives_per_positive`` times as many
     negatives drawn afresh without replacement (all of them when it is 0 or there is no positive),
@@ -92,13 +99,29 @@ def balanced_epoch(y: np.ndarray, negatives_per_positive: float, rng: np.random.
     return rng.permutation(np.concatenate([pos, neg]))
 
 
+def epochs_for(y: np.ndarray, epochs: int, batch_size: int, negatives_per_positive: float,
+               min_steps: int) -> int:
+    """How many balanced epochs to train: ``epochs``, or more where ``epochs`` of this training set
+    would give fewer than ``min_steps`` optimizer steps (batches) in all.
+
+    A small training set gives few batches an epoch (a few dozen drones: one or two), and a few
+    updates leave the network's scores near the class prior of its epochs (1 / (1 +
+    ``negatives_per_positive``)): clusters rank well, but none reaches 0.5, so a detector that
+    thresholds at 0.5 finds nothing."""
+    pos = int((y == 1).sum())
+    size = pos + (min(int((y == 0).sum()), int(round(negatives_per_positive * pos)))
+                  if negatives_per_positive > 0 and pos else int((y == 0).sum()))
+    per_epoch = max(1, -(-size // batch_size))
+    return max(epochs, -(-min_steps // per_epoch))
+
+
 def train_epochs(net: nn.Module, opt: torch.optim.Optimizer, xt: torch.Tensor, yt: torch.Tensor,
                  y: np.ndarray, epochs: int, batch_size: int, negatives_per_positive: float,
                  rng: np.random.Generator, transform, min_batch: int = 1) -> list[float]:
     """Train ``net`` in place for ``epochs`` balanced epochs (:func:`balanced_epoch`) of
     ``batch_size`` samples, each batch through ``transform`` (augmentation) first and batches
-    smaller than ``min_batch`` skipped (batch norm needs two), with a cosine learning-rate schedule;
-    returns the mean loss of each epoch. Leaves ``net`` in eval mode."""
+    smaller than ``min_batch`` skipped (batch norm needs two), with a cosine learning-rate schedule
+    over the ``epochs``; returns the mean loss of each epoch. Leaves ``net`` in eval mode."""
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(1, epochs))
     net.train()
     history = []
@@ -159,11 +182,15 @@ class VoxNetClassifier:
     seed : int
     threads : int
         torch CPU threads.
+    min_steps : int
+        At least this many optimizer steps in all: more epochs than ``epochs`` on a training set
+        too small to give them (:func:`epochs_for`); ``epochs_trained_`` says how many ran.
     """
 
     def __init__(self, epochs: int = 8, batch_size: int = 32, lr: float = 1e-3, optimizer: str = "adam",
                  weight_decay: float = 1e-3, negatives_per_positive: float = 3.0, max_shift: int = 1,
-                 seed: int = 0, threads: int = 2):
+                 seed: int = 0, threads: int = 2, min_steps: int = MIN_STEPS):
+        self.min_steps = min_steps
         self.epochs = epochs
         self.batch_size = batch_size
         self.lr = lr
@@ -176,7 +203,8 @@ class VoxNetClassifier:
 
     def get_params(self) -> dict:
         return {k: getattr(self, k) for k in ("epochs", "batch_size", "lr", "optimizer", "weight_decay",
-                                              "negatives_per_positive", "max_shift", "seed", "threads")}
+                                              "negatives_per_positive", "max_shift", "seed", "threads",
+                                              "min_steps")}
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> "VoxNetClassifier":
         """Train on grids ``X`` float32 (M, N, N, N) and labels ``y`` (M,) in {0, 1}."""
@@ -191,7 +219,9 @@ class VoxNetClassifier:
                    if self.optimizer == "adam" else
                    torch.optim.SGD(params, lr=self.lr, momentum=0.9, weight_decay=self.weight_decay))
             xt, yt = torch.from_numpy(X).unsqueeze(1), torch.from_numpy(y.astype(np.int64))
-            self.loss_history_ = train_epochs(net, opt, xt, yt, y, self.epochs, self.batch_size,
+            self.epochs_trained_ = epochs_for(y, self.epochs, self.batch_size, self.negatives_per_positive,
+                                              self.min_steps)
+            self.loss_history_ = train_epochs(net, opt, xt, yt, y, self.epochs_trained_, self.batch_size,
                                               self.negatives_per_positive, rng,
                                               lambda xb: augment(xb, gen, self.max_shift))
         self.net_ = net

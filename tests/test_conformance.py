@@ -16,9 +16,9 @@ from bench_helpers import GroundTruthOracle
 def small(name: str) -> dict:
     """Few training epochs and one thread, so the check stays fast (it tests the contract, not skill)."""
     defaults = methods.create(name).get_params()
-    fast = {k: v for k, v in {"epochs": 1, "threads": 1}.items() if k in defaults}
+    fast = {k: v for k, v in {"epochs": 1, "threads": 1, "min_steps": 0}.items() if k in defaults}
     if "detector" in defaults:  # a tracker that trains its own detector
-        fast["detector"] = {"epochs": 1, "threads": 1}
+        fast["detector"] = {"epochs": 1, "threads": 1, "min_steps": 0}
     return fast
 
 

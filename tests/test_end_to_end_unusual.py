@@ -59,7 +59,7 @@ def test_every_command_on_an_unusual_config(tmp_path: Path, capsys, name):
     flights = [s.id for s in ds.manifest.sequences if s.frames > 1]
     assert len(flights) == 3 and len(ds.sequence_ids) == 15
 
-    for method, params in (("rbnn-features", []), ("rbnn-voxnet-kf", ["--param", 'detector={"epochs": 1}'])):
+    for method, params in (("rbnn-features", []), ("rbnn-voxnet-kf", ["--param", 'detector={"epochs": 1, "min_steps": 0}'])):
         run = tmp_path / method
         assert main(["run", method, "--dataset", str(data), "--out", str(run), *params]) == 0
         assert main(["evaluate", str(run)]) == 0

@@ -59,7 +59,7 @@ def test_track_scores_only_sequences_of_two_or_more_frames(tiny_dataset, tmp_pat
     and counts the scenes as skipped (it used to stop at the first scene: one frame tells no time)."""
     from skyscan.bench.track_protocol import run_protocol, train_detector
 
-    ckpt = train_detector(tiny_dataset, tmp_path / "det.pt", epochs=1)
+    ckpt = train_detector(tiny_dataset, tmp_path / "det.pt", epochs=1, min_steps=0)
     res = run_protocol([tiny_dataset], ["rbnn-voxnet-kf"], ckpt, {})
     assert (res["sequences"], res["skipped_single_frame"]) == (1, 4)
     assert list(res["methods"]["rbnn-voxnet-kf"]["sequences"]) == [f"{tiny_dataset.name}/linear-00000"]
@@ -97,7 +97,7 @@ def test_track_keeps_apart_sequences_of_datasets_with_the_same_folder_name(tiny_
     a, b = tmp_path / "a" / "data", tmp_path / "b" / "data"
     shutil.copytree(tiny_dataset, a)
     shutil.copytree(tiny_dataset, b)
-    ckpt = train_detector(tiny_dataset, tmp_path / "det.pt", epochs=1)
+    ckpt = train_detector(tiny_dataset, tmp_path / "det.pt", epochs=1, min_steps=0)
     res = run_protocol([a, b], ["rbnn-voxnet-kf"], ckpt, {})
     assert res["sequences"] == 2
     assert sorted(res["methods"]["rbnn-voxnet-kf"]["sequences"]) == [f"{a}/linear-00000", f"{b}/linear-00000"]

@@ -226,7 +226,7 @@ def test_tiny_dataset_and_a_real_run_give_points_boxes_and_tracks_for_every_fram
     cfg, preset = resolve("tiny")
     root = tmp_path / "tiny"
     generate_dataset(cfg, root, preset=preset, workers=1)
-    detector = {"grid": 16, "epochs": 1, "batch_size": 8, "threads": 1}
+    detector = {"grid": 16, "epochs": 1, "batch_size": 8, "threads": 1, "min_steps": 0}
     run = tmp_path / "run"
     assert main(["run", "rbnn-voxnet-kf", "--dataset", str(root), "--out", str(run),
                  "--param", f"detector={json.dumps(detector)}"]) == 0

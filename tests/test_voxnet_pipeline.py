@@ -56,14 +56,15 @@ def test_fitting_leaves_global_torch_state_alone():
     want = torch.rand(3)
     torch.manual_seed(123)
     threads = torch.get_num_threads()
-    VoxNetClassifier(epochs=1, batch_size=8, negatives_per_positive=0, threads=1).fit(X, y)
+    VoxNetClassifier(epochs=1, batch_size=8, negatives_per_positive=0, threads=1, min_steps=0).fit(X, y)
     np.testing.assert_array_equal(torch.rand(3).numpy(), want.numpy())
     assert torch.get_num_threads() == threads and not torch.are_deterministic_algorithms_enabled()
 
 
 def test_checkpoint_round_trip_with_weights_only(tmp_path):
     X, y = _toy_grids(16)
-    clf = VoxNetClassifier(epochs=1, batch_size=8, negatives_per_positive=0, seed=1, threads=1).fit(X, y)
+    clf = VoxNetClassifier(epochs=1, batch_size=8, negatives_per_positive=0, seed=1, threads=1,
+                           min_steps=0).fit(X, y)
     path = tmp_path / "v.pt"
     clf.save(path, extra={"note": "x"})
     back = VoxNetClassifier.load(path)
@@ -122,7 +123,8 @@ def test_pipeline_stages_fit_and_step():
 def test_pipeline_checkpoint_and_registry(tmp_path):
     rng = np.random.default_rng(1)
     frames = [_scene(rng) for _ in range(4)]
-    det = methods.create("rbnn-voxnet", radius=0.5, grid=16, epochs=1, negatives_per_positive=0, threads=1)
+    det = methods.create("rbnn-voxnet", radius=0.5, grid=16, epochs=1, negatives_per_positive=0, threads=1,
+                          min_steps=0)
     assert isinstance(det, RbnnVoxNet) and det.get_params()["radius"] == 0.5
     det.fit(frames)
     det.save(tmp_path / "d.pt")
