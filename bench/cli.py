@@ -193,16 +193,19 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("what", choices=["generate", "segment", "classify", "pipeline", "io", "memory", "workers",
                                     "pool"])
     pf.add_argument("--dataset", type=Path, default=None,
-                    help="read this dataset (perf io); default: generate a temporary one")
+                    help="perf io / memory: read this dataset (default: generate a temporary one); perf "
+                         "pipeline: track over it")
     pf.add_argument("--scans", type=int, default=None, help="how many scans to time")
-    pf.add_argument("--repeat", type=int, default=3,
-                    help="timed repetitions (interleaved; min / median / max reported)")
+    pf.add_argument("--repeat", type=int, default=None,
+                    help="timed repetitions (interleaved; min / median / max reported; default 3)")
     pf.add_argument("--json", type=Path, default=None, help="also write the figures to this file")
-    pf.add_argument("--subrays", type=int, default=0,
+    pf.add_argument("--subrays", type=int, default=None,
                     help="perf generate: a 2 mrad beam footprint of this many sub-rays (0 = off)")
     pf.add_argument("--detector", type=Path, default=None, help="detector checkpoint (perf pipeline)")
-    pf.add_argument("--preset", default=None, help="perf generate / workers / pool: the preset (default paper)")
-    pf.add_argument("--workers", type=int, default=2, help="perf workers: compared with 1; perf pool: the pool's size (default 2)")
+    pf.add_argument("--preset", default=None,
+                    help="perf generate / workers / pool / memory: the preset (default paper)")
+    pf.add_argument("--workers", type=int, default=None,
+                    help="perf workers: compared with 1; perf pool / memory: the pool's size (default 2)")
     pf.set_defaults(func=_cmd_perf)
     return p
 

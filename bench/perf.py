@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from skyscan.errors import ConfigError, NotAvailableError
+from skyscan.format.atomic import write_text
 
 
 def _times(fn, repeat: int) -> list[float]:
@@ -478,55 +479,89 @@ def _print(title: str, rows: dict) -> None:
         print(f"  {k:<26} {_fmt(v)}")
 
 
-def run_perf(args: argparse.Namespace) -> int:
+#: The options each benchmark reads (besides --json); any other one given is refused rather than
+#: silently ignored.
+PERF_OPTIONS = {
+    "generate": ("scans", "repeat", "preset", "subrays"),
+    "io": ("dataset", "repeat"),
+    "segment": ("scans", "repeat"),
+    "classify": ("scans", "repeat"),
+    "pipeline": ("dataset", "detector", "scans", "repeat"),
+    "memory": ("dataset", "preset", "workers"),
+    "workers": ("preset", "workers", "repeat"),
+    "pool": ("preset", "workers", "repeat"),
+}
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """One error for an option the benchmark does not read, or a count out of range."""
+    takes = PERF_OPTIONS.get(args.what, ())
+    given = [k for k in ("dataset", "scans", "repeat", "subrays", "detector", "preset", "workers")
+             if getattr(args, k, None) is not None]
+    stray = [k for k in given if k not in takes]
+    if stray:
+        said = ", ".join(f"--{k}" for k in stray)
+        raise ConfigError(f"perf {args.what}: {said} {'does' if len(stray) == 1 else 'do'} not apply; it takes "
+                          f"{', '.join(f'--{k}' for k in takes) or 'no option'} (and --json)")
+    if args.what == "memory" and args.dataset is not None and (args.preset or args.workers):
+        raise ConfigError("perf memory: --preset and --workers choose what to generate; with --dataset "
+                          "nothing is generated")
     for flag, value, least in (("--repeat", args.repeat, 1), ("--scans", args.scans, 1),
-                               ("--subrays", getattr(args, "subrays", 0), 0)):
+                               ("--subrays", args.subrays, 0), ("--workers", args.workers, 1)):
         if value is not None and value < least:
             raise ConfigError(f"perf {args.what}: {flag} must be >= {least}, got {value}")
+
+
+def run_perf(args: argparse.Namespace) -> int:
+    _check_options(args)
+    repeat = args.repeat or 3
+    workers = args.workers or 2
     if args.json is not None and not Path(args.json).parent.is_dir():  # before minutes of benchmark
         raise ConfigError(f"perf {args.what}: --json {args.json}: no folder {Path(args.json).parent}")
     if args.what == "generate":
-        res = perf_generate(scans=args.scans or 300, repeat=args.repeat, preset=args.preset or "paper",
-                            subrays=getattr(args, "subrays", 0))
+        res = perf_generate(scans=args.scans or 300, repeat=repeat, preset=args.preset or "paper",
+                            subrays=args.subrays or 0)
         _print("perf generate (interleaved scene by scene, one BLAS thread each; ratio = bare Embree cast\n"
                "  time / generator time per scan, min/median/max; target >= 0.7)", res)
     elif args.what == "io":
-        res = perf_io(args.dataset, repeat=max(args.repeat, 1))
+        res = perf_io(args.dataset, repeat=repeat)
         _print("perf io (interleaved file by file; ratio = skyscan rate / other rate per file, min/median/max;\n"
                "  skyscan and mcap check CRCs; targets >= 0.9 vs mcap, >= 0.6 vs the zstd floor)", res)
     elif args.what == "segment":
-        res = perf_segment(scans=args.scans or 20, repeat=args.repeat)
+        res = perf_segment(scans=args.scans or 20, repeat=repeat)
         _print("perf segment (one thread each, interleaved; ratio = DBSCAN time / RBNN time, target >= 20)", res)
     elif args.what == "classify":
-        res = perf_pipeline(scans=args.scans or 50, repeat=args.repeat)
+        res = perf_pipeline(scans=args.scans or 50, repeat=repeat)
         _print("perf classify (voxel descriptors + VoxNet inference on CPU)", res)
     elif args.what == "pipeline":
         if args.dataset is None or args.detector is None:
             raise NotAvailableError("perf pipeline needs --dataset DIR (e.g. a canopy-pass dataset) and "
                                     "--detector CHECKPOINT (from skyscan track --train)")
-        res = perf_tracking(args.dataset, args.detector, frames=args.scans, repeat=args.repeat)
+        res = perf_tracking(args.dataset, args.detector, frames=args.scans, repeat=repeat)
         _print_tracking(res)
     elif args.what == "memory":
         from .perf_memory import perf_memory
 
-        res = perf_memory(dataset=args.dataset)
-        _print("perf memory (peak RSS, MB: generate paper with 2 workers, then read 1 .. all of its sequences,\n"
+        res = perf_memory(preset=args.preset or "paper", workers=workers, dataset=args.dataset)
+        made = (f"read 1 .. all of the sequences of {args.dataset}" if args.dataset is not None else
+                f"generate {res['preset']} with {workers} workers, then read 1 .. all of its sequences")
+        _print(f"perf memory (peak RSS, MB: {made},\n"
                "  each in a fresh process; targets: <= 300 MB a worker, reading flat in the sequences read)", res)
     elif args.what == "workers":
         from .perf_workers import perf_workers
 
-        res = perf_workers(preset=args.preset or "paper", workers=args.workers, repeat=args.repeat)
+        res = perf_workers(preset=args.preset or "paper", workers=workers, repeat=repeat)
         _print(f"perf workers (skyscan generate {res['preset']}, --workers 1 vs {res['workers']}, interleaved run by "
                "run, fresh processes;\n  speedup = wall(1) / wall(W), min/median/max; target >= 1.8 with 2)", res)
     elif args.what == "pool":
         from .pool_timeline import main as perf_pool
 
-        res = perf_pool(preset=args.preset or "paper", workers=args.workers, repeat=args.repeat)
+        res = perf_pool(preset=args.preset or "paper", workers=workers, repeat=repeat)
         _print(f"perf pool (generate {res['preset']} with {res['workers']} workers, twice through one pool, each "
                "repetition a fresh process:\n  where its wall time goes, and the speed-up its parts allow, "
                "bound = T1 / TW predicted; min/median/max)", res)
     else:
         raise NotAvailableError(f"'skyscan perf {args.what}' is not available yet")
     if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=2))
+        write_text(Path(args.json), json.dumps(res, indent=2) + "\n")
     return 0

@@ -47,8 +47,9 @@ def perf_memory(preset: str = "paper", workers: int = 2, dataset: Path | None = 
     """Peak RSS (MB) of ``generate preset --workers N`` (parent, largest worker) and of reading
     1, 10 %, 50 % and all of the sequences of the result (or of ``dataset``)."""
     with tempfile.TemporaryDirectory() as tmp:
-        out: dict = {"preset": preset, "workers": workers}
+        out: dict = {}
         if dataset is None:
+            out.update(preset=preset, workers=workers)
             dataset = Path(tmp) / preset
             parent_kb, worker_kb = _run(_GENERATE, preset, str(dataset), str(workers))
             out["generate_parent_peak_mb"] = parent_kb / 1024

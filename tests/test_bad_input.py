@@ -123,6 +123,12 @@ PERF_CASES = [
     (["pool", "--repeat", "0"], "perf pool: --repeat must be >= 1, got 0"),
     (["pool", "--preset", "bogus"], "unknown preset 'bogus'"),
     (["pool", "--json", "/no/such/folder/pool.json"], "perf pool: --json /no/such/folder/pool.json: no folder /no/such/folder"),
+    # an option the benchmark does not read is refused, not silently ignored
+    (["segment", "--dataset", "data/x"], "perf segment: --dataset does not apply; it takes --scans, --repeat (and --json)"),
+    (["io", "--preset", "hard", "--scans", "3"], "perf io: --scans, --preset do not apply; it takes --dataset, --repeat"),
+    (["generate", "--workers", "2"], "perf generate: --workers does not apply"),
+    (["memory", "--dataset", "data/x", "--preset", "hard"], "with --dataset nothing is generated"),
+    (["memory", "--workers", "0"], "perf memory: --workers must be >= 1, got 0"),
 ]
 
 
