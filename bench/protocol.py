@@ -172,6 +172,12 @@ def run(protocol: str, dataset: Path, out: Path, method_names: list[str], params
         boots = []
         if protocol in ("paper", "ablation"):
             runs = [(f"shuffle {i}", train, test) for i, (train, test) in enumerate(_draws(len(y), shuffles, seed))]
+            for tag, train, test in runs:
+                if not (detection.both_classes(y[train]) and detection.both_classes(y[test])):
+                    raise ProtocolError(f"{dataset}: {tag} draws {int(y[train].sum())} drones among "
+                                        f"{len(train)} training and {int(y[test].sum())} among {len(test)} "
+                                        f"test clusters ({len(y)} clusters, {int(y.sum())} drones in all); "
+                                        "the protocol needs drones and non-drones on both sides")
         elif protocol == "held-out":
             train = np.flatnonzero(pool.split == "train")
             test = np.flatnonzero(pool.split == "test")

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from skyscan.format import Dataset
+from skyscan.format.atomic import write_text
 from skyscan.taxonomy import CLASSES, class_by_name
 
 from ..methods.ground import ground_mask
@@ -57,11 +58,17 @@ def run_sweep(dataset: Path, out: Path, radii=RADII, min_sizes=MIN_SIZES, log=pr
             s = summarise(o, names, min_points=SCORED_MIN_POINTS)
             s.update(radius=r, min_size=ms, seconds=time.perf_counter() - t0)
             res["runs"].append(s)
-            d = s["per_class"].get("drone", {})
-            log(f"r={r} min={ms}: PQ {s['all']['pq']:.3f}, under {s['all']['under_rate']:.3f}, over "
-                f"{s['all']['over_rate']:.3f}, false clusters {s['all']['false_clusters']}; drones "
-                f"matched {d.get('matched')}/{d.get('instances')} under {d.get('under')} over {d.get('over')}")
+            d, a = s["per_class"].get("drone", {}), s["all"]
+            log(f"r={r} min={ms}: PQ {_f(a['pq'])}, under {_f(a['under_rate'])}, over "
+                f"{_f(a['over_rate'])}, false clusters {a['false_clusters']}; drones "
+                f"matched {d.get('matched', 0)}/{d.get('instances', 0)} under {d.get('under', 0)} "
+                f"over {d.get('over', 0)}")
     res["meta"]["load_average_end"] = list(os.getloadavg())
     Path(out).parent.mkdir(parents=True, exist_ok=True)
-    Path(out).write_text(json.dumps(res, indent=2))
+    write_text(Path(out), json.dumps(res, indent=2) + "\n")
     return res
+
+
+def _f(value) -> str:
+    """A rate for the log: three decimals, or n/a where nothing was there to score (None)."""
+    return "n/a" if value is None else f"{value:.3f}"

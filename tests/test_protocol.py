@@ -69,3 +69,46 @@ def test_cli_protocol_and_bad_parameters(plates, tmp_path, capsys):
         parse_sets(["radius"], ["rbnn-voxnet"])
     assert parse_sets(["rbnn-voxnet:sigma_per_m=0", "seed=3"], ["rbnn-voxnet", "rbnn-features"]) == {
         "rbnn-voxnet": {"sigma_per_m": 0, "seed": 3}, "rbnn-features": {"seed": 3}}
+
+
+@pytest.fixture(scope="module")
+def columns(tmp_path_factory):
+    """12 one-frame sequences of a tree-like column and no drone."""
+    from test_voxnet_pipeline import _frame
+
+    root = tmp_path_factory.mktemp("columns") / "ds"
+    w = DatasetWriter(root, config_sha256="0" * 64)
+    rng = np.random.default_rng(1)
+    ids = [f"s{k:03d}" for k in range(12)]
+    for sid in ids:
+        xyz = rng.uniform([-0.2, -0.2, -1.5], [0.2, 0.2, 1.5], (60, 3)) + [0, rng.uniform(10, 20), 0]
+        with SequenceWriter(w.sequence_path(sid), make_info(sid), "handmade: true\n",
+                            box_lifetime_ns=150_000_000) as sw:
+            sw.write(_frame(xyz, np.full(60, 2), np.full(60, 2)))
+        w.add(sw.record)
+    w.finish(name="columns", dataset_version="1", seed=7, preset="handmade", config={"groups": []},
+             order=ids, splits={"train": ids[:8], "test": ids[8:]})
+    return root
+
+
+@pytest.mark.parametrize("protocol", ["paper", "ablation"])
+def test_a_dataset_without_drones_is_one_line_before_any_training(columns, tmp_path, capsys, protocol):
+    out = tmp_path / "p.json"
+    rc = main(["protocol", protocol, "--dataset", str(columns), "--out", str(out), "--methods", "rbnn-features",
+               "--set", "radius=0.5"])
+    err = capsys.readouterr().err.strip().splitlines()  # progress lines, then the one error
+    assert rc == 1 and err[-1].startswith("skyscan protocol: error: "), err
+    assert "shuffle 0 draws 0 drones" in err[-1] and "needs drones and non-drones on both sides" in err[-1]
+    assert not any("Traceback" in line for line in err) and not out.exists()
+
+
+def test_the_segmentation_sweep_of_a_dataset_without_points_says_n_a(tmp_path, capsys):
+    from conftest import write_dataset
+
+    data = write_dataset(tmp_path / "empty", n_sequences=2, n_frames=2, n_points=0)
+    out = tmp_path / "seg.json"
+    assert main(["protocol", "segmentation", "--dataset", str(data), "--out", str(out), "--radii", "0.5",
+                 "--min-sizes", "3"]) == 0
+    assert "PQ n/a" in capsys.readouterr().err
+    run = json.loads(out.read_text())["runs"][0]
+    assert run["all"]["pq"] is None and run["all"]["false_clusters"] == 0
