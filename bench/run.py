@@ -218,6 +218,20 @@ def clear_run(out: Path) -> None:
             p.unlink()
 
 
+def check_sequences(ds: Dataset, ids: list[str], role: str) -> None:
+    """:class:`RunError` before any work for a sequence the dataset lacks or one asked for twice
+    (its predictions would be written twice and scored twice)."""
+    known = set(ds.sequence_ids)
+    unknown = [s for s in ids if s not in known]
+    if unknown:
+        raise RunError(f"{ds.root}: no {role} sequence {', '.join(map(repr, unknown[:3]))} in the manifest"
+                       + (f" (and {len(unknown) - 3} more)" if len(unknown) > 3 else ""))
+    seen: set[str] = set()
+    twice = sorted({s for s in ids if s in seen or seen.add(s)})
+    if twice:
+        raise RunError(f"{ds.root}: {role} sequence {', '.join(map(repr, twice[:3]))} given twice")
+
+
 def nothing_to_fit_on(train_ds: Dataset, train_ids: list[str]) -> str:
     """Why a failed fit had nothing to learn from, as a hint to append to its error ('' if it had):
     an unlabelled training dataset (an imported recording) or no training sequences."""
@@ -239,6 +253,8 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
         train_ids = list(spec.train_sequences)
     else:
         train_ids = train_ds.split("train") if "train" in train_ds.manifest.splits else []
+    check_sequences(test_ds, test_ids, "test")
+    check_sequences(train_ds, train_ids, "train")
     out = Path(spec.out)
     # refused now, cleared only once the method is built and fitted: a bad parameter or a failed
     # fit leaves an earlier run in ``out`` as it was
