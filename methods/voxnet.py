@@ -82,9 +82,9 @@ def torch_threads(threads: int) -> Iterator[None]:
 
 
 #: Default of the classifiers' ``min_steps``. Below the steps of every protocol and suite the
-#: README reports (VoxNet: 51-75 on the ``paper`` and ``hard`` protocols, PointNet 60-70), so it
-#: changes none of them; enough on the small training sets of the robustness sweep (a few dozen
-#: drones), whose scores otherwise stayed below 0.5.
+#: README reported before it (VoxNet: 51-75 on the ``paper`` and ``hard`` protocols, PointNet
+#: 60-70), so it changed none of them; enough on the small training sets of the robustness sweep
+#: (a few dozen drones), whose scores otherwise stayed below 0.5.
 MIN_STEPS = 45
 
 
