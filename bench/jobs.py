@@ -171,6 +171,8 @@ def run_suite(loaded: LoadedSuite, out: Path, *, only: list[str] | None = None,
     log = log or (lambda s: print(s, file=sys.stderr))
     suite = loaded.suite
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SuiteError(f"--out {out}: is a file, not a results folder")
     out.mkdir(parents=True, exist_ok=True)
     with _exclusive(out):
         return _run_suite(loaded, suite, out, only, executor, workers, data_dir, log, tasks)

@@ -73,6 +73,20 @@ def _lookup(metrics: dict, column: str) -> dict | None:
     return entry if isinstance(entry, dict) and "value" in entry else None
 
 
+def _check_columns(task, metrics: list[dict], suite_file: Path) -> None:
+    """:class:`LeaderboardError` for a column that no run has although its section was scored in
+    some run: a misspelt metric, which would otherwise be a column of dashes. (A section scored in
+    no run, as tracking for detectors only, leaves its columns empty, as it should.)"""
+    for col in task.columns:
+        section, name = col.split(".", 1)
+        scored = [m[section] for m in metrics if isinstance(m.get(section), dict)
+                  and any(_lookup(m, f"{section}.{k}") for k in m[section])]
+        if scored and not any(_lookup(m, col) for m in metrics):
+            have = sorted({k for sec in scored for k, v in sec.items() if isinstance(v, dict) and "value" in v})
+            raise LeaderboardError(f"{suite_file}: task {task.name}: column {col!r} is in no run's "
+                                   f"metrics.json; its {section} metrics are {', '.join(have)}")
+
+
 def collect(results_dir: Path) -> dict:
     """Everything the report shows, as plain data (this is ``results.json`` plus curves)."""
     results_dir = Path(results_dir)
@@ -84,7 +98,7 @@ def collect(results_dir: Path) -> dict:
     record = json.loads(record_file.read_text())
     tasks, curves, datasets, hosts, dates, loads, commits = [], {}, {}, {}, [], [], set()
     for task in suite.tasks:
-        rows = []
+        rows, task_metrics = [], []
         task_dir = results_dir / "runs" / task.name
         for mdir in sorted(p for p in task_dir.iterdir() if p.is_dir()) if task_dir.is_dir() else []:
             runs = sorted(p for p in mdir.iterdir() if (p / JOB_FILE).is_file())
@@ -94,6 +108,7 @@ def collect(results_dir: Path) -> dict:
             done = [p for p, j in zip(runs, jobs) if j["status"] == "done"]
             metrics = [json.loads((p / "metrics.json").read_text()) for p in done]
             errors = sorted({j["error"] for j in jobs if j["status"] != "done"})
+            task_metrics += metrics
             cells = {}
             for col in task.columns:
                 entries = [_lookup(m, col) for m in metrics]
@@ -122,6 +137,7 @@ def collect(results_dir: Path) -> dict:
                          "cells": cells})
             if metrics:
                 curves.setdefault(task.name, {})[mdir.name] = metrics[0].get("curves", {})
+        _check_columns(task, task_metrics, suite_file)
         rank_dir = None
         for r in rows:
             c = r["cells"][task.rank_by]

@@ -52,6 +52,11 @@ class DatasetSpec:
     def __post_init__(self) -> None:
         if not self.seeds:
             raise ValueError("seeds must list at least one seed")
+        from ..generators.presets import preset_names  # the file names only, no generator import
+
+        if not self.preset.endswith((".yaml", ".yml")) and self.preset not in preset_names():
+            raise ValueError(f"unknown preset {self.preset!r}; presets: {', '.join(preset_names())} "
+                             "(or a path to a YAML file)")
 
 
 @dataclass(frozen=True)
@@ -207,6 +212,14 @@ def load_suite(name_or_path: str | Path, allow_unfrozen: bool = False) -> Loaded
         raise
     except ConfigError as e:
         raise SuiteError(str(e)) from None
+    from .sections import SECTIONS  # numpy and pandas: only once a suite is loaded
+
+    known = [name for name, _, _ in SECTIONS]
+    for task in suite.tasks:
+        for col in task.columns:
+            if col.split(".", 1)[0] not in known:
+                raise SuiteError(f"{path}: task {task.name}: column {col!r} names no section of "
+                                 f"metrics.json (sections: {', '.join(known)})")
     key = (suite.suite, suite.version)
     frozen = FROZEN.get(key)
     if frozen is not None and frozen != digest:

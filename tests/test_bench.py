@@ -79,6 +79,8 @@ def test_an_edited_suite_is_refused(tmp_path: Path, monkeypatch):
     (("test: {dataset: tiny, split: test}\n    shuffles", "test: {dataset: other}\n    shuffles"),
      "names dataset 'other'"),
     (("test_fraction: 0.4", "test_fraction: 1.5"), "test_fraction must be in"),
+    (("preset: tiny", "preset: tiyn"), "datasets.tiny: unknown preset 'tiyn'; presets: canopy-pass, "),
+    (("timing.fps", "timng.fps"), "column 'timng.fps' names no section of metrics.json \\(sections: detection, "),
 ])
 def test_suite_mistakes_are_one_clear_error(tmp_path: Path, change, message):
     path = write_suite(tmp_path)
@@ -128,6 +130,31 @@ def test_failures_are_recorded_and_the_rest_go_on(tmp_path: Path, data_dir: Path
     meta = json.loads((lb / "meta.json").read_text())
     assert meta["datasets"][0]["name"] == "tiny" and len(meta["datasets"][0]["sha256"]) == 64
     assert meta["hardware"][0]["cpu_count"] >= 1
+
+    # a misspelt metric is one error at leaderboard time, not a column of dashes
+    bad = tmp_path / "bad"
+    shutil.copytree(out, bad)
+    (bad / "suite.yaml").write_text((bad / "suite.yaml").read_text().replace("tracking.mota", "tracking.mot_a"))
+    assert main(["leaderboard", str(bad), "--out", str(tmp_path / "lb2")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "task main: column 'tracking.mot_a' is in no run's metrics.json" in err[0], err
+    assert "its tracking metrics are " in err[0] and " mota," in err[0] and not (tmp_path / "lb2").exists()
+    # a section no run scored stays a column of dashes: grid-gauss alone reports no track
+    alone = tmp_path / "alone"
+    shutil.copytree(out, alone)
+    for task in ("main", "shuf"):
+        for m in ("test-oracle", "test-crashes"):
+            shutil.rmtree(alone / "runs" / task / m)
+    assert main(["leaderboard", str(alone), "--out", str(tmp_path / "lb3")]) == 0
+    row = json.loads((tmp_path / "lb3" / "results.json").read_text())["tasks"][0]["rows"][0]
+    assert row["method"] == "grid-gauss" and row["values"]["tracking.mota"]["mean"] is None
+
+
+def test_a_file_as_the_results_folder_is_one_error(tmp_path: Path, data_dir: Path):
+    (tmp_path / "results").write_text("not a folder")
+    with pytest.raises(SuiteError, match="is a file, not a results folder"):
+        run_suite(load_suite(write_suite(tmp_path / "suite"), allow_unfrozen=True), tmp_path / "results",
+                  workers=1, data_dir=data_dir)
 
 
 def _comparable(run_dir: Path) -> dict:
