@@ -17,8 +17,10 @@ from skyscan.version import FORMAT_VERSION, __version__
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
+    from .checks import at_least
     from .info import dataset_summary, format_summary
 
+    at_least("--min-points", args.min_points, 0)
     summary = dataset_summary(Path(args.path), min_points=args.min_points)
     print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
     return 0

@@ -27,8 +27,10 @@ def _params(pairs: list[str] | None) -> dict:
 
 
 def run_cmd(args: argparse.Namespace) -> int:
+    from .checks import at_least
     from .run import RUN_FILE, RunExistsError, RunSpec, run_method
 
+    at_least("--seed", args.seed, 0)
     if (args.out / RUN_FILE).is_file() and not args.overwrite:
         raise RunExistsError(f"{args.out}: holds a finished run; pass --overwrite to replace it")
     spec = RunSpec(method=args.method, dataset=args.dataset, out=args.out, params=_params(args.param),

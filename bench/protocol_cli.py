@@ -7,6 +7,7 @@ import sys
 
 import yaml
 
+from .checks import at_least
 from .protocol import ProtocolError, run
 from .segsweep import run_sweep
 
@@ -43,6 +44,9 @@ def parse_list(option: str, text: str, kind: type, what: str) -> tuple:
 
 def run_protocol_cli(args: argparse.Namespace) -> int:
     log = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
+    for flag, value, least in (("--shuffles", args.shuffles, 1), ("--repeats", args.repeats, 1),
+                               ("--bootstrap", args.bootstrap, 0), ("--seed", args.seed, 0)):
+        at_least(flag, value, least)
     names = [m for m in args.methods.split(",") if m]
     if args.which == "segmentation":
         kw = {}

@@ -32,6 +32,7 @@ from skyscan.taxonomy import DRONE_ID
 
 from ..metrics.tracking import METRICS, SequenceScores, TrackingFrame, evaluate_sequence, summarize
 from ..methods.pipelines import RbnnVoxNet
+from .checks import at_least, positive_finite
 from .progress import progress
 
 #: the track statuses scored (a tentative track is not yet a claim that a drone is there)
@@ -192,6 +193,9 @@ def _create(name: str, detector: Path, params: dict[str, Any]):
 def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
     """Everything the protocol will need, checked before the detector trains (minutes): the
     methods and their parameters, the datasets, and the folder of ``--json``."""
+    positive_finite("--threshold-m", args.threshold_m)
+    at_least("--min-points", args.min_points, 0)
+    at_least("--seed", args.seed, 0)
     if args.json is not None and not Path(args.json).parent.is_dir():
         raise ProtocolError(f"--json {args.json}: no folder {Path(args.json).parent}")
     if not args.detector.is_file():

@@ -307,3 +307,27 @@ def test_a_large_dataset_starts_writing_before_it_is_planned_whole(tmp_path, mon
     with pytest.raises(FirstJob, match="scene-00000"):
         gd.generate_dataset(cfg, tmp_path / "out", preset=preset, workers=1)
     assert planned == ["scene-00000"]
+
+
+#: (argv with DATA for the dataset, the fragment of the one error line)
+RANGE_CASES = [
+    (["protocol", "paper", "--dataset", "DATA", "--out", "OUT", "--shuffles", "0"], "--shuffles must be >= 1, got 0"),
+    (["protocol", "held-out", "--dataset", "DATA", "--out", "OUT", "--repeats", "0"], "--repeats must be >= 1, got 0"),
+    (["protocol", "paper", "--dataset", "DATA", "--out", "OUT", "--bootstrap", "-1"], "--bootstrap must be >= 0, got -1"),
+    (["protocol", "ablation", "--dataset", "DATA", "--out", "OUT", "--seed", "-2"], "--seed must be >= 0, got -2"),
+    (["track", "DATA", "--detector", "OUT", "--threshold-m", "nan"], "--threshold-m must be a finite number > 0, got nan"),
+    (["track", "DATA", "--detector", "OUT", "--min-points", "-1"], "--min-points must be >= 0, got -1"),
+    (["track", "DATA", "--detector", "OUT", "--seed", "-1"], "--seed must be >= 0, got -1"),
+    (["run", "rbnn-features", "--dataset", "DATA", "--out", "OUT", "--seed", "-5"], "--seed must be >= 0, got -5"),
+    (["info", "DATA", "--min-points", "-3"], "--min-points must be >= 0, got -3"),
+]
+
+
+@pytest.mark.parametrize("argv, fragment", RANGE_CASES, ids=[" ".join(c[0][:2] + c[0][-2:]) for c in RANGE_CASES])
+def test_numbers_out_of_range_are_one_line_before_any_work(tiny_dataset, tmp_path, capsys, argv, fragment):
+    out = tmp_path / "out"
+    argv = [str(tiny_dataset) if a == "DATA" else str(out) if a == "OUT" else a for a in argv]
+    assert main(argv) == 1
+    line = _one_line(capsys)
+    assert line.startswith(f"skyscan {argv[0]}: error: ") and fragment in line, line
+    assert not out.exists()
