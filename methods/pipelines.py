@@ -119,6 +119,9 @@ class DetectionPipeline(MethodBase):
         return self
 
     def fit(self, frames: Iterable[Frame]) -> "DetectionPipeline":
+        check = getattr(self._make_classifier(), "check", None)
+        if check is not None:  # its parameters before minutes of segmenting the training frames
+            check()
         batch, labels = self.samples(frames)
         if len(np.unique(labels.is_drone)) < 2:
             raise ClassifierError(f"{type(self).__name__}.fit: the training frames need clusters of both "

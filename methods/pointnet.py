@@ -19,8 +19,8 @@ import torch
 from torch import nn
 
 from .samples import ClusterBatch
-from .voxnet import MIN_STEPS, ClassifierError, _check_xy, deterministic_torch, epochs_for, predict_softmax, \
-    train_epochs
+from .voxnet import MIN_STEPS, ClassifierError, _check_xy, check_training, deterministic_torch, epochs_for, \
+    predict_softmax, train_epochs
 
 
 def point_sets(batch: ClusterBatch, points: int = 128, seed: int = 0) -> np.ndarray:
@@ -94,8 +94,14 @@ class PointNetClassifier:
         self.seed = seed
         self.threads = threads
 
+    def check(self) -> None:
+        """:class:`ClassifierError` for a training parameter out of range."""
+        check_training(self.epochs, self.batch_size, self.lr, self.negatives_per_positive, self.min_steps,
+                       self.threads)
+
     def fit(self, X: np.ndarray, y: np.ndarray) -> "PointNetClassifier":
         """Train on point sets float32 (M, P, 5) and labels (M,) in {0, 1}."""
+        self.check()
         X = np.ascontiguousarray(X, np.float32)
         if X.ndim != 3 or X.shape[2] != 5:
             raise ClassifierError(f"point sets must be (M, P, 5), got {X.shape}")

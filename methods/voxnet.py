@@ -18,6 +18,7 @@ dropout 0.3 -> fully connected 128 -> leaky ReLU -> dropout 0.4 -> 2 logits (sof
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -86,6 +87,27 @@ def torch_threads(threads: int) -> Iterator[None]:
 #: 60-70), so it changed none of them; enough on the small training sets of the robustness sweep
 #: (a few dozen drones), whose scores otherwise stayed below 0.5.
 MIN_STEPS = 45
+
+
+def check_training(epochs, batch_size, lr, negatives_per_positive, min_steps, threads) -> None:
+    """:class:`ClassifierError` naming the first training parameter out of range (before any work:
+    a pipeline checks its classifier's before segmenting its training frames)."""
+    def whole(v) -> bool:
+        return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+    def number(v) -> bool:
+        return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_)) \
+            and math.isfinite(v)
+
+    for name, value, least in (("epochs", epochs, 1), ("batch_size", batch_size, 1), ("min_steps", min_steps, 0),
+                               ("threads", threads, 1)):
+        if not (whole(value) and value >= least):
+            raise ClassifierError(f"{name} must be an integer >= {least}, got {value!r}")
+    if not (number(lr) and lr > 0):
+        raise ClassifierError(f"lr must be a finite number > 0, got {lr!r}")
+    if not (number(negatives_per_positive) and negatives_per_positive >= 0):
+        raise ClassifierError(f"negatives_per_positive must be a finite number >= 0 (0: every sample), got "
+                              f"{negatives_per_positive!r}")
 
 
 def balanced_epoch(y: np.ndarray, negatives_per_positive: float, rng: np.random.Generator) -> np.ndarray:
@@ -206,8 +228,14 @@ class VoxNetClassifier:
                                               "negatives_per_positive", "max_shift", "seed", "threads",
                                               "min_steps")}
 
+    def check(self) -> None:
+        """:class:`ClassifierError` for a training parameter out of range (:func:`check_training`)."""
+        check_training(self.epochs, self.batch_size, self.lr, self.negatives_per_positive, self.min_steps,
+                       self.threads)
+
     def fit(self, X: np.ndarray, y: np.ndarray) -> "VoxNetClassifier":
         """Train on grids ``X`` float32 (M, N, N, N) and labels ``y`` (M,) in {0, 1}."""
+        self.check()
         X, y = _check_xy(X, y)
         if self.optimizer not in ("adam", "sgd"):
             raise ClassifierError(f"optimizer must be 'adam' or 'sgd', got {self.optimizer!r}")
