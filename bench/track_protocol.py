@@ -207,7 +207,9 @@ def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
     if twice:
         raise ProtocolError(f"--methods: {', '.join(twice)} given twice")
     for name in args.methods:
-        _create(name, args.detector, params)
+        check = getattr(_create(name, args.detector, params), "check", None)
+        if check is not None:  # the trackers' own ranges, before the detector trains
+            check()
     sets = [Dataset(d) for d in args.datasets]
     dataset_labels(sets)
     tracked_sequences(sets)

@@ -20,6 +20,7 @@ tracker). Tracks, templates and searches are in the world frame.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterable
 from pathlib import Path
@@ -131,8 +132,35 @@ class TrackingPipeline(MethodBase):
         return Tracker(self._motion(), cf, life, detection_threshold=self.detection_threshold,
                        measurement_sigma_m=self.measurement_sigma_m)
 
+    #: Parameters and their ranges: (low, high, low included); high is included, and every value
+    #: must be finite.
+    RANGES = {"detection_threshold": (0.0, 1.0, True), "similarity_threshold": (0.0, 1.0, False),
+              "update_threshold": (0.0, 1.0, True), "update_rate": (0.0, 1.0, True),
+              "switch_prob": (0.0, 1.0, True), "voxel_m": (0.0, math.inf, False),
+              "template_size_m": (0.0, math.inf, False), "measurement_sigma_m": (0.0, math.inf, False),
+              "accel_psd": (0.0, math.inf, False), "jerk_psd": (0.0, math.inf, False),
+              "turn_psd": (0.0, math.inf, True), "search_margin_m": (0.0, math.inf, True),
+              "blur_vox": (0.0, math.inf, True), "max_coast_s": (0.0, math.inf, True)}
+
+    def check(self) -> None:
+        """:class:`TrackingError` naming the first parameter out of its range (:data:`RANGES`), or a
+        template smaller than one voxel; the lifecycle's counts are checked where they live."""
+        for name, (lo, hi, closed) in self.RANGES.items():
+            v = getattr(self, name)
+            ok = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_)) \
+                and math.isfinite(v) and (v >= lo if closed else v > lo) and v <= hi
+            if not ok:
+                bounds = f"{'[' if closed else '('}{lo:g}, {'inf)' if hi == math.inf else f'{hi:g}]'}"
+                raise TrackingError(f"{name} must be a number in {bounds}, got {v!r}")
+        if self.template_size_m < self.voxel_m:
+            raise TrackingError(f"template_size_m ({self.template_size_m} m) must be at least one voxel "
+                                f"(voxel_m {self.voxel_m} m)")
+
     def fit(self, frames: Iterable[Frame]) -> "TrackingPipeline":
-        """Load the detector checkpoint, or train a detector on ``frames``; build the tracker."""
+        """Load the detector checkpoint, or train a detector on ``frames``; build the tracker.
+        The tracker's parameters are checked first, before the detector trains."""
+        self.check()
+        self._build_tracker()
         if self.detector_checkpoint is not None:
             self.detector_ = RbnnVoxNet.from_checkpoint(Path(self.detector_checkpoint))
         else:

@@ -151,6 +151,8 @@ VALUE_CASES = [
     (["run", "rbnn-pointnet"], ["--param", "batch_size=0"], "batch_size must be an integer >= 1, got 0"),
     (["run", "rbnn-voxnet-kf"], ["--param", 'detector={"negatives_per_positive": -1}'],
      "negatives_per_positive must be a finite number >= 0"),
+    (["run", "rbnn-voxnet-kf"], ["--param", "similarity_threshold=2"], "similarity_threshold must be a number in (0, 1], got 2"),
+    (["run", "rbnn-voxnet-corr"], ["--param", "accel_psd=nan"], "accel_psd must be a number in (0, inf), got 'nan'"),
     (["run", "rbnn-features"], ["--sequences", "linear-00000", "nosuch"], "no test sequence 'nosuch' in the manifest"),
     (["run", "rbnn-features"], ["--sequences", "linear-00000", "linear-00000"],
      "test sequence 'linear-00000' given twice"),

@@ -41,6 +41,9 @@ def test_track_checks_methods_params_datasets_and_json_before_training(dataset, 
         (["--methods", "kf"], "unknown method 'kf'"),
         (["--param", "no_such_param=1"], "no_such_param"),
         (["--json", str(tmp_path / "absent" / "t.json")], "absent"),
+        (["--param", "update_rate=2"], "update_rate must be a number in [0, 1], got 2"),
+        (["--param", "voxel_m=0"], "voxel_m must be a number in (0, inf), got 0"),
+        (["--param", "template_size_m=0.1"], "template_size_m (0.1 m) must be at least one voxel"),
     ]
     for extra, said in cases:
         assert main(base + extra) == 1, extra
