@@ -34,7 +34,7 @@ from skyscan.version import __version__
 
 from .jobs import JOB_FILE
 from .plain import plain
-from .suites import Suite
+from .suites import Suite, TaskSpec
 
 ARROW = {"higher": "↑", "lower": "↓"}
 
@@ -73,12 +73,12 @@ def _lookup(metrics: dict, column: str) -> dict | None:
     return entry if isinstance(entry, dict) and "value" in entry else None
 
 
-def _check_columns(task, metrics: list[dict], suite_file: Path) -> None:
+def _check_columns(task: TaskSpec, metrics: list[dict], suite_file: Path) -> None:
     """:class:`LeaderboardError` for a column that no run has although its section was scored in
     some run: a misspelt metric, which would otherwise be a column of dashes. (A section scored in
     no run, as tracking for detectors only, leaves its columns empty, as it should.)"""
     for col in task.columns:
-        section, name = col.split(".", 1)
+        section = col.split(".", 1)[0]
         scored = [m[section] for m in metrics if isinstance(m.get(section), dict)
                   and any(_lookup(m, f"{section}.{k}") for k in m[section])]
         if scored and not any(_lookup(m, col) for m in metrics):
