@@ -22,6 +22,7 @@ import shutil
 import socket
 import subprocess
 import time
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -226,8 +227,7 @@ def check_sequences(ds: Dataset, ids: list[str], role: str) -> None:
     if unknown:
         raise RunError(f"{ds.root}: no {role} sequence {', '.join(map(repr, unknown[:3]))} in the manifest"
                        + (f" (and {len(unknown) - 3} more)" if len(unknown) > 3 else ""))
-    seen: set[str] = set()
-    twice = sorted({s for s in ids if s in seen or seen.add(s)})
+    twice = sorted(s for s, n in Counter(ids).items() if n > 1)
     if twice:
         raise RunError(f"{ds.root}: {role} sequence {', '.join(map(repr, twice[:3]))} given twice")
 
