@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import socket
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from contextlib import contextmanager
@@ -132,14 +133,31 @@ class RayExecutor:
                 ray.shutdown()
 
 
+def check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """:class:`ExecutorError` unless ``address`` (``HOST:PORT``, or ``ray://HOST:PORT``) takes a
+    TCP connection within ``timeout_s``. Ray's own connect retries an unreachable address for
+    minutes, printing warnings; this says what is wrong at once, before any output is made."""
+    target = address[len("ray://"):] if address.startswith("ray://") else address
+    host, sep, port = target.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ExecutorError(f"--address {address!r}: expected HOST:PORT (the head node's port, 6379 unless "
+                            "'ray start --head --port' said otherwise)")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as e:
+        raise ExecutorError(f"cannot reach Ray at {address}: {e} (is 'ray start --head' running there?)") from None
+
+
 def make_executor(kind: str = "local", address: str | None = None,
                   start_method: str | None = None) -> Executor:
-    """The executor named ``kind`` (``local`` or ``ray``)."""
+    """The executor named ``kind`` (``local`` or ``ray``); a Ray ``address`` must be reachable."""
     if kind == "local":
         if address:
             raise ExecutorError("--address is for --executor ray")
         return LocalExecutor(start_method)
     if kind == "ray":
+        if address and address != "auto":
+            check_reachable(address)
         return RayExecutor(address)
     raise ExecutorError(f"unknown executor {kind!r}; use local or ray")
 
