@@ -27,6 +27,8 @@ from scipy.sparse.csgraph import connected_components
 
 from skyscan.errors import SkyscanError
 
+from .values import is_real
+
 #: Point pairs tested per vectorised batch (bounds memory: ~ 60 bytes each).
 _PAIR_BATCH = 2_000_000
 
@@ -119,11 +121,9 @@ def rbnn(xyz: np.ndarray, radius: float, min_size: int = 1) -> np.ndarray:
     int32 (N,)
         ``0 .. K-1`` numbered in the order of each cluster's first point; -1 = noise.
     """
-    number = (int, float, np.integer, np.floating)
-    if isinstance(radius, bool) or not isinstance(radius, number) or not np.isfinite(radius) or radius <= 0:
+    if not is_real(radius) or radius <= 0:
         raise SegmentationError(f"radius must be a positive finite number of metres, got {radius!r}")
-    if isinstance(min_size, bool) or not isinstance(min_size, number) or not np.isfinite(min_size) \
-            or int(min_size) != min_size or min_size < 1:
+    if not is_real(min_size) or int(min_size) != min_size or min_size < 1:
         raise SegmentationError(f"min_size must be an integer >= 1, got {min_size!r}")
     pts = check_points(xyz)
     n = len(pts)

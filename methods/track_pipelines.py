@@ -39,6 +39,7 @@ from .kalman import NCVFilter
 from .pipelines import RbnnVoxNet
 from .tracker import Detected, NoMotion, Tracker
 from .ukf import UKFCoordinatedTurn
+from .values import is_real
 
 
 class TrackingPipeline(MethodBase):
@@ -147,8 +148,7 @@ class TrackingPipeline(MethodBase):
         template smaller than one voxel; the lifecycle's counts are checked where they live."""
         for name, (lo, hi, closed) in self.RANGES.items():
             v = getattr(self, name)
-            ok = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_)) \
-                and math.isfinite(v) and (v >= lo if closed else v > lo) and v <= hi
+            ok = is_real(v) and (v >= lo if closed else v > lo) and v <= hi
             if not ok:
                 bounds = f"{'[' if closed else '('}{lo:g}, {'inf)' if hi == math.inf else f'{hi:g}]'}"
                 raise TrackingError(f"{name} must be a number in {bounds}, got {v!r}")

@@ -18,7 +18,6 @@ dropout 0.3 -> fully connected 128 -> leaky ReLU -> dropout 0.4 -> 2 logits (sof
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -28,6 +27,8 @@ import torch
 from torch import nn
 
 from skyscan.errors import SkyscanError
+
+from .values import is_real, is_whole
 
 CHECKPOINT_FORMAT = 1
 
@@ -92,20 +93,13 @@ MIN_STEPS = 45
 def check_training(epochs, batch_size, lr, negatives_per_positive, min_steps, threads) -> None:
     """:class:`ClassifierError` naming the first training parameter out of range (before any work:
     a pipeline checks its classifier's before segmenting its training frames)."""
-    def whole(v) -> bool:
-        return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
-
-    def number(v) -> bool:
-        return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_)) \
-            and math.isfinite(v)
-
     for name, value, least in (("epochs", epochs, 1), ("batch_size", batch_size, 1), ("min_steps", min_steps, 0),
                                ("threads", threads, 1)):
-        if not (whole(value) and value >= least):
+        if not (is_whole(value) and value >= least):
             raise ClassifierError(f"{name} must be an integer >= {least}, got {value!r}")
-    if not (number(lr) and lr > 0):
+    if not (is_real(lr) and lr > 0):
         raise ClassifierError(f"lr must be a finite number > 0, got {lr!r}")
-    if not (number(negatives_per_positive) and negatives_per_positive >= 0):
+    if not (is_real(negatives_per_positive) and negatives_per_positive >= 0):
         raise ClassifierError(f"negatives_per_positive must be a finite number >= 0 (0: every sample), got "
                               f"{negatives_per_positive!r}")
 
