@@ -160,14 +160,14 @@ class TrackingPipeline(MethodBase):
         """Load the detector checkpoint, or train a detector on ``frames``; build the tracker.
         The tracker's parameters are checked first, before the detector trains."""
         self.check()
-        self._build_tracker()
+        tracker = self._build_tracker()  # its own checks (the lifecycle's counts) before training too
         if self.detector_checkpoint is not None:
             self.detector_ = RbnnVoxNet.from_checkpoint(Path(self.detector_checkpoint))
         else:
             self.detector_ = RbnnVoxNet(**{"frame": "world", "seed": self.seed, **(self.detector or {})})
             self.detector_.fit(frames)
         self.detector_.classifier_.threads = self.threads
-        self.tracker_ = self._build_tracker()
+        self.tracker_ = tracker
         return self
 
     def reset(self) -> None:

@@ -104,13 +104,21 @@ def check_training(epochs, batch_size, lr, negatives_per_positive, min_steps, th
                               f"{negatives_per_positive!r}")
 
 
+def negatives_drawn(positives: int, negatives: int, negatives_per_positive: float) -> int | None:
+    """How many negatives a balanced epoch draws: ``negatives_per_positive`` times the positives, at
+    most all of them; None where it takes every negative undrawn (a ratio of 0, or no positive)."""
+    if negatives_per_positive > 0 and positives:
+        return min(negatives, int(round(negatives_per_positive * positives)))
+    return None
+
+
 def balanced_epoch(y: np.ndarray, negatives_per_positive: float, rng: np.random.Generator) -> np.ndarray:
     """One epoch's sample order: every positive, plus ``negatives_per_positive`` times as many
     negatives drawn afresh without replacement (all of them when it is 0 or there is no positive),
     shuffled."""
     pos, neg = np.flatnonzero(y == 1), np.flatnonzero(y == 0)
-    if negatives_per_positive > 0 and len(pos):
-        k = min(len(neg), int(round(negatives_per_positive * len(pos))))
+    k = negatives_drawn(len(pos), len(neg), negatives_per_positive)
+    if k is not None:
         neg = rng.choice(neg, k, replace=False)
     return rng.permutation(np.concatenate([pos, neg]))
 
@@ -124,9 +132,9 @@ def epochs_for(y: np.ndarray, epochs: int, batch_size: int, negatives_per_positi
     updates leave the network's scores near the class prior of its epochs (1 / (1 +
     ``negatives_per_positive``)): clusters rank well, but none reaches 0.5, so a detector that
     thresholds at 0.5 finds nothing."""
-    pos = int((y == 1).sum())
-    size = pos + (min(int((y == 0).sum()), int(round(negatives_per_positive * pos)))
-                  if negatives_per_positive > 0 and pos else int((y == 0).sum()))
+    pos, neg = int((y == 1).sum()), int((y == 0).sum())
+    drawn = negatives_drawn(pos, neg, negatives_per_positive)
+    size = pos + (neg if drawn is None else drawn)  # the length of :func:`balanced_epoch`
     per_epoch = max(1, -(-size // batch_size))
     return max(epochs, -(-min_steps // per_epoch))
 
