@@ -37,6 +37,8 @@ import numpy as np
 from skyscan.errors import ConfigError, NotAvailableError
 from skyscan.format.atomic import write_text
 
+from .checks import at_least
+
 
 def _times(fn, repeat: int) -> list[float]:
     times = []
@@ -508,8 +510,7 @@ def _check_options(args: argparse.Namespace) -> None:
                           "nothing is generated")
     for flag, value, least in (("--repeat", args.repeat, 1), ("--scans", args.scans, 1),
                                ("--subrays", args.subrays, 0), ("--workers", args.workers, 1)):
-        if value is not None and value < least:
-            raise ConfigError(f"perf {args.what}: {flag} must be >= {least}, got {value}")
+        at_least(f"perf {args.what}: {flag}", value, least)
 
 
 def run_perf(args: argparse.Namespace) -> int:

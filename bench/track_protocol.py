@@ -18,6 +18,7 @@ import argparse
 import json
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -203,7 +204,7 @@ def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
             raise ProtocolError(f"detector checkpoint {args.detector} not found (train one with --train "
                                 "DATASET)")
         Dataset(args.train)
-    twice = sorted({m for m in args.methods if args.methods.count(m) > 1})
+    twice = sorted(m for m, n in Counter(args.methods).items() if n > 1)
     if twice:
         raise ProtocolError(f"--methods: {', '.join(twice)} given twice")
     for name in args.methods:
