@@ -1,0 +1,102 @@
+name: exotic2
+dataset_version: '1'
+description: exotic sweep
+seed: 433843
+train_fraction: 0.6
+disjoint_pools: false
+sensor:
+  model: os128
+  rotation_hz: 5.0
+  mount:
+    height_m: 4.69
+    roll_deg: 6.5
+    pitch_deg: 5.2
+    yaw_deg: -83.2
+  noise:
+    range_sigma_m: 0.028
+    per_laser_bias_sigma_m: 0.006
+    dropout: true
+    base_dropout: 0.028
+  beam:
+    divergence_mrad: 3.0
+    subrays: 4
+    returns: strongest
+scene:
+  trees:
+  - 0
+  - 2
+  primitives:
+  - 0
+  - 2
+  drones:
+  - 0
+  - 1
+  ground: true
+  drone_span_m:
+  - 0.2
+  - 2.0
+  airframes:
+  - quadcopter
+  - hexacopter
+  - octocopter
+  - fixed_wing
+  - vtol
+  payload_fraction: 0.3
+  landing_gear_fraction: 0.3
+  drone_tilt_deg:
+  - 0.0
+  - 25.0
+  dark_drone_fraction: 0.3
+  confusers:
+    birds:
+    - 0
+    - 6
+    balloons:
+    - 0
+    - 2
+    mounted:
+    - 0
+    - 2
+    branches:
+    - 0
+    - 2
+  tree_pool_size: 64
+  drone_pool_size: 4
+groups:
+- name: scene
+  scenario: static
+  count: 60
+- name: linear
+  scenario: linear
+  count: 1
+  frames: 8
+  split: test
+  background: true
+- name: maneuver
+  scenario: maneuver
+  count: 1
+  frames: 2
+  split: test
+  background: true
+- name: canopy-pass
+  scenario: canopy_pass
+  count: 1
+  frames: 9
+  split: test
+  background: false
+- name: crossing
+  scenario: crossing
+  count: 1
+  frames: 7
+  split: test
+  background: true
+  motion:
+    drones:
+    - 2
+    - 3
+- name: range-sweep
+  scenario: range_sweep
+  count: 1
+  frames: 10
+  split: test
+  background: true
