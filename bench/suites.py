@@ -34,6 +34,7 @@ FROZEN: dict[tuple[str, int], str] = {
     ("range", 2): "db52e4bddc88a0d0a51ec25c14009ae8a5f082b180f15b6239fbca06217411cc",
     ("hard", 1): "5438d082efdb9448c8a83998437392141c7005e5229c940d4d3a7100016175e6",
     ("tracking", 1): "02d5bdadef8873b68fd1249407077dc7b5a02e3e91046f0e433a3d7e71ba9e7e",
+    ("tracking", 2): "d6fea439aa8388ad629ab7584a1a6db7c8ba03ad82d9944d7bec1be23cae9edd",
 }
 
 
