@@ -1,7 +1,8 @@
 # quick: the demo. A few hundred paper-like single-frame scenes and a few short sequences
 # (canopy passes, near-constant-velocity flights, a crossing), generated in well under a minute.
 name: quick
-dataset_version: "2"  # 2: bounded (Ornstein-Uhlenbeck) flights, clear of each other
+dataset_version: "3"  # 2: bounded (Ornstein-Uhlenbeck) flights, clear of each other; 3: the flights
+                      # and the crossing observable (as maneuver and crossing v2), all on an OS-128
 description: Demo dataset - 300 paper-like scenes and five short sequences.
 seed: 1
 train_fraction: 0.8
@@ -32,13 +33,13 @@ groups:
     frames: 20
     split: test
     sensor: {model: os128, mount: {height_m: 1.8}}
-    scene: {drones: [1, 2], drone_altitude_m: [2.0, 6.0]}
-    motion: {speed_mps: [5.0, 12.0], range_m: [10.0, 20.0]}
+    scene: {drones: [1, 2], drone_altitude_m: [1.5, 4.0], drone_span_m: [0.5, 1.2], sensor_clearance_m: 6.0}
+    motion: {speed_mps: [3.0, 8.0], range_m: [8.0, 16.0]}
   - name: crossing
     scenario: crossing
     count: 1
     frames: 20
     split: test
-    sensor: {model: dome64, mount: {height_m: 1.8}}
-    scene: {drone_altitude_m: [4.0, 8.0]}
-    motion: {speed_mps: [4.0, 8.0], range_m: [8.0, 15.0], drones: [2, 3]}
+    sensor: {model: os128, mount: {height_m: 1.8}}
+    scene: {drone_altitude_m: [2.0, 3.0], drone_span_m: [0.5, 1.2], sensor_clearance_m: 6.0}
+    motion: {speed_mps: [2.0, 5.0], range_m: [10.0, 15.0], drones: [2, 3], crossing_altitude_gap_m: 1.0}
