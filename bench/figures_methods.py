@@ -55,13 +55,14 @@ def find_drone_scene(preset: str = "paper", tries: int = 200, min_objects: int =
     raise RuntimeError(f"no drone with {MIN_DRONE_POINTS} points in {tries} scenes of {preset!r}")
 
 
-def _metric_axes(ax, xyz: np.ndarray, z_stretch: float) -> None:
-    """Axis limits at the data; x and y to scale, z stretched by ``z_stretch``."""
+def _metric_axes(ax, xyz: np.ndarray, z_stretch: float, zoom: float = 1.0) -> None:
+    """Axis limits at the data; x and y to scale, z stretched by ``z_stretch``; the box drawn at
+    ``zoom`` of its axes (below 1 keeps a wide scene's tick labels inside them)."""
     lo, hi = xyz.min(axis=0) - 0.5, xyz.max(axis=0) + 0.5
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
-    ax.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], z_stretch * (hi[2] - lo[2])))
+    ax.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], z_stretch * (hi[2] - lo[2])), zoom=zoom)
     ax.zaxis.set_major_locator(matplotlib.ticker.MaxNLocator(3))
 
 
@@ -80,7 +81,7 @@ def plot_segmented_scene(scene: DroneScene) -> Figure:
     fig = Figure(figsize=(10, 4.8), layout="constrained")
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.scatter(xyz[:, 0], xyz[:, 1], xyz[:, 2], c=colors, s=size, depthshade=False, linewidths=0)
-    _metric_axes(ax, xyz, Z_STRETCH)
+    _metric_axes(ax, xyz, Z_STRETCH, zoom=0.8)
     ax.set_title(f"z stretched {Z_STRETCH:g}x", fontsize=9)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
