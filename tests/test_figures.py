@@ -144,3 +144,18 @@ def test_fig4_draws_one_box_per_track_and_frame_hollow_when_coasting():
         assert len(hollow) == 1
     labels = fig.axes[0].get_legend_handles_labels()[1]
     assert any("coverage 100%" in s for s in labels) and any("coverage 50%" in s for s in labels)
+
+
+@pytest.mark.parametrize("name", ["fig1-segmented-scene", "fig2-voxel-descriptor"])
+def test_the_committed_figure_is_what_today_s_code_and_presets_draw(tmp_path: Path, name):
+    """The README shows docs/figures and quotes what they show: a preset or method change that
+    moves a figure must regenerate it (`skyscan figures --out docs/figures`). These two draw
+    the paper preset's first scene with a drone in ~3 s; the others follow the same presets."""
+    import matplotlib.image
+
+    committed = Path(__file__).resolve().parents[1] / "docs" / "figures" / f"{name}.png"
+    assert main(["figures", "--only", name, "--out", str(tmp_path), "--work", str(tmp_path / "work"),
+                 "--no-progress"]) == 0
+    drawn = matplotlib.image.imread(tmp_path / f"{name}.png")
+    assert np.array_equal(drawn, matplotlib.image.imread(committed)), (
+        f"docs/figures/{name}.png is stale: regenerate it with 'skyscan figures --out docs/figures'")
