@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from threadpoolctl import threadpool_limits
 
 from skyscan.generators import dataset as gen
 from skyscan.generators.presets import preset_names, resolve
@@ -62,7 +63,8 @@ def preset_content(name: str) -> tuple[str, dict[str, str]]:
             group = gen.test_pools(group)
         frames = gen.generate_frames(group, gen.sequence_seed(cfg, i), start_ns=starts[i],
                                      track_offset=i * gen.TRACK_STRIDE)
-        out[sid] = _frames_digest(itertools.islice(frames, FRAMES))
+        with threadpool_limits(1):  # as skyscan generate runs every sequence
+            out[sid] = _frames_digest(itertools.islice(frames, FRAMES))
     return f"{name}@{cfg.dataset_version}", out
 
 
