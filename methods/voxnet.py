@@ -18,6 +18,7 @@ dropout 0.3 -> fully connected 128 -> leaky ReLU -> dropout 0.4 -> 2 logits (sof
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -72,11 +73,20 @@ def deterministic_torch(seed: int, threads: int) -> Iterator[torch.Generator]:
             torch.set_num_threads(old_threads)
 
 
+def thread_budget(threads: int) -> int:
+    """``threads``, at most the process's budget where one is set (``OMP_NUM_THREADS``: a bench or
+    generate worker runs with 1, one worker per core; a classifier's own 2 threads there only
+    fight the other workers for the cores)."""
+    budget = os.environ.get("OMP_NUM_THREADS", "")
+    return min(threads, int(budget)) if budget.isdigit() and int(budget) >= 1 else threads
+
+
 @contextmanager
 def torch_threads(threads: int) -> Iterator[None]:
-    """torch's intra-op thread count set to ``threads`` inside, restored after (inference)."""
+    """torch's intra-op thread count set to ``threads`` inside (at most the process's
+    :func:`thread_budget`), restored after (inference)."""
     old = torch.get_num_threads()
-    torch.set_num_threads(threads)
+    torch.set_num_threads(thread_budget(threads))
     try:
         yield
     finally:

@@ -176,3 +176,33 @@ def test_majority_labels_against_a_count_per_cluster():
             assert lab.instance[c] == want and lab.purity[c] == pytest.approx(top / sum(counts.values()))
             assert lab.class_id[c] == (want % 3 + 1 if want else 0)
             assert lab.is_drone[c] == (lab.class_id[c] == 1)
+
+
+@pytest.mark.parametrize("budget, want", [(None, 2), ("1", 1), ("4", 2), ("", 2), ("x", 2), ("0", 2)])
+def test_inference_threads_stay_within_the_process_budget(monkeypatch, budget, want):
+    """A bench worker runs with OMP_NUM_THREADS=1 (one worker per core); a classifier's own 2
+    inference threads there made every worker's frames several times slower."""
+    from skyscan.methods.voxnet import torch_threads
+
+    if budget is None:
+        monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    else:
+        monkeypatch.setenv("OMP_NUM_THREADS", budget)
+    before = torch.get_num_threads()
+    with torch_threads(2):
+        assert torch.get_num_threads() == want
+    assert torch.get_num_threads() == before
+
+
+def _inference_threads_in_this_process() -> int:
+    from skyscan.methods.voxnet import torch_threads
+
+    with torch_threads(2):
+        return torch.get_num_threads()
+
+
+def test_a_bench_worker_runs_a_classifier_s_inference_on_one_thread():
+    from skyscan.bench.executors import LocalExecutor
+
+    with LocalExecutor().pool(1) as pool:
+        assert pool.submit(_inference_threads_in_this_process).result() == 1
