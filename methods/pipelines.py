@@ -60,7 +60,8 @@ class DetectionPipeline(MethodBase):
         Remove a RANSAC ground plane before clustering (frames with ground).
     seed : int
     threads : int
-        torch CPU threads.
+        torch CPU threads (for inference at most ``OMP_NUM_THREADS`` where that is set, as in a
+        bench worker: see :func:`~skyscan.methods.voxnet.thread_budget`).
     """
 
     radius: float

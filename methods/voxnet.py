@@ -215,7 +215,8 @@ class VoxNetClassifier:
         Largest augmentation shift, voxels.
     seed : int
     threads : int
-        torch CPU threads.
+        torch CPU threads (for inference at most ``OMP_NUM_THREADS`` where that is set, as in a
+        bench worker: see :func:`~skyscan.methods.voxnet.thread_budget`).
     min_steps : int
         At least this many optimizer steps in all: more epochs than ``epochs`` on a training set
         too small to give them (:func:`epochs_for`); ``epochs_trained_`` says how many ran.
