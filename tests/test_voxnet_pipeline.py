@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 import torch
@@ -9,7 +11,8 @@ import torch
 from skyscan.frame import Frame, Points
 from skyscan.registry import methods
 from skyscan.results import FrameResult
-from skyscan.methods.pipelines import RbnnVoxNet
+from skyscan.errors import SkyscanError
+from skyscan.methods.pipelines import RbnnPointNet, RbnnVoxNet
 from skyscan.methods.samples import ClusterBatch, label_clusters
 from skyscan.methods.voxnet import ClassifierError, VoxNet, VoxNetClassifier
 
@@ -206,3 +209,21 @@ def test_a_bench_worker_runs_a_classifier_s_inference_on_one_thread():
 
     with LocalExecutor().pool(1) as pool:
         assert pool.submit(_inference_threads_in_this_process).result() == 1
+
+
+class _FramesNotToTouch:
+    """Training frames that fail if a fit reads them: the parameters must be refused first."""
+
+    def __iter__(self):
+        raise AssertionError("the fit segmented its training frames before checking its parameters")
+
+
+@pytest.mark.parametrize("make, fragment", [
+    (lambda: RbnnVoxNet(epochs=0), "epochs must be an integer >= 1, got 0"),
+    (lambda: RbnnPointNet(lr=-1.0), "lr must be a finite number > 0, got -1.0"),
+    (lambda: methods.create("rbnn-voxnet-kf", similarity_threshold=2.0),
+     "similarity_threshold must be a number in (0, 1], got 2.0"),
+], ids=["rbnn-voxnet", "rbnn-pointnet", "rbnn-voxnet-kf"])
+def test_a_fit_refuses_bad_parameters_before_reading_its_training_frames(make, fragment):
+    with pytest.raises(SkyscanError, match=re.escape(fragment)):
+        make().fit(_FramesNotToTouch())
