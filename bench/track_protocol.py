@@ -33,6 +33,7 @@ from skyscan.taxonomy import DRONE_ID
 
 from ..metrics.tracking import METRICS, SequenceScores, TrackingFrame, evaluate_sequence, summarize
 from ..methods.pipelines import RbnnVoxNet
+from ..methods.track_pipelines import TrackingPipeline
 from .checks import at_least, positive_finite
 from .progress import progress
 
@@ -208,9 +209,9 @@ def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
     if twice:
         raise ProtocolError(f"--methods: {', '.join(twice)} given twice")
     for name in args.methods:
-        check = getattr(_create(name, args.detector, params), "check", None)
-        if check is not None:  # the trackers' own ranges, before the detector trains
-            check()
+        method = _create(name, args.detector, params)
+        if isinstance(method, TrackingPipeline):  # the trackers' own ranges, before the detector trains
+            method.check()
     sets = [Dataset(d) for d in args.datasets]
     dataset_labels(sets)
     tracked_sequences(sets)

@@ -119,10 +119,12 @@ class DetectionPipeline(MethodBase):
         self.classifier_ = self._make_classifier().fit(X, np.asarray(is_drone).astype(int))
         return self
 
+    def check(self) -> None:
+        """The classifier's parameters, before any work (``fit`` runs it before minutes of
+        segmenting the training frames); the networks' pipelines check their training ranges."""
+
     def fit(self, frames: Iterable[Frame]) -> "DetectionPipeline":
-        check = getattr(self._make_classifier(), "check", None)
-        if check is not None:  # its parameters before minutes of segmenting the training frames
-            check()
+        self.check()
         batch, labels = self.samples(frames)
         if len(np.unique(labels.is_drone)) < 2:
             raise ClassifierError(f"{type(self).__name__}.fit: the training frames need clusters of both "
@@ -207,6 +209,10 @@ class RbnnVoxNet(DetectionPipeline):
             raise ClassifierError(f"frame must be 'sensor' or 'world', got {self.frame!r}")
         rot = batch.rotation if self.frame == "world" else None
         return describe(batch.points, batch.owner, len(batch), batch.range, self.voxel_config, rot)
+
+    def check(self) -> None:
+        """:class:`~skyscan.methods.voxnet.ClassifierError` for a training parameter out of range."""
+        self._make_classifier().check()
 
     def _make_classifier(self) -> VoxNetClassifier:
         return VoxNetClassifier(epochs=self.epochs, batch_size=self.batch_size, lr=self.lr,
@@ -293,6 +299,10 @@ class RbnnPointNet(DetectionPipeline):
     def describe(self, batch: ClusterBatch) -> np.ndarray:
         """Point sets float32 (M, points, 5)."""
         return point_sets(batch, self.points, self.seed)
+
+    def check(self) -> None:
+        """:class:`~skyscan.methods.voxnet.ClassifierError` for a training parameter out of range."""
+        self._make_classifier().check()
 
     def _make_classifier(self) -> PointNetClassifier:
         return PointNetClassifier(epochs=self.epochs, batch_size=self.batch_size, lr=self.lr,
