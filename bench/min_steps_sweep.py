@@ -29,6 +29,7 @@ from skyscan.format.atomic import write_text
 from ..methods.pipelines import RbnnVoxNet
 from ..methods.samples import label_clusters
 from ..methods.voxnet import MIN_STEPS
+from ..metrics import detection
 from ..generators.presets import resolve
 from .run import SequenceFrames
 
@@ -49,8 +50,6 @@ def dataset_of(config: Path, data_dir: Path) -> Path:
 
 def score(ds: Dataset, min_steps: int) -> dict:
     """Fit on the train split with ``min_steps``; ROC-AUC and shares >= 0.5 on the test split."""
-    from sklearn.metrics import roc_auc_score
-
     det = RbnnVoxNet(frame="world", min_steps=min_steps, threads=1).fit(SequenceFrames(ds, ds.split("train")))
     s, y = [], []
     for sid in ds.split("test"):
@@ -59,9 +58,8 @@ def score(ds: Dataset, min_steps: int) -> dict:
             s.append(r.detections.score)
             y.append(label_clusters(r.clusters, frame.points.instance, frame.points.class_id).is_drone)
     s, y = np.concatenate(s), np.concatenate(y).astype(bool)
-    both = 0 < y.sum() < len(y)
     return {"min_steps": min_steps, "epochs_trained": det.classifier_.epochs_trained_,
-            "roc_auc": float(roc_auc_score(y, s)) if both else None, "drones": int(y.sum()),
+            "roc_auc": detection.scores(y, s)["roc_auc"], "drones": int(y.sum()),
             "drones_at_threshold": float((s[y] >= THRESHOLD).mean()) if y.any() else None,
             "others_at_threshold": float((s[~y] >= THRESHOLD).mean()) if (~y).any() else None}
 
