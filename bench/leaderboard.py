@@ -161,7 +161,22 @@ def collect(results_dir: Path) -> dict:
             "runs_finished": [min(dates), max(dates)] if dates else None,
             "load_avg_1m": [min(loads), max(loads)] if loads else None,
             "code": sorted(commits)}
+    meta["command"] = bench_command(suite, tasks)
     return {"meta": meta, "tasks": tasks, "curves": curves}
+
+
+def bench_command(suite: Suite, tasks: list[dict]) -> str:
+    """The ``skyscan bench`` command that runs what these results hold: the methods that have runs
+    (named unless the suite lists exactly them; a ``*`` suite ranks whatever is registered, and
+    the reports are usually of a chosen few) and the tasks, where only some were run."""
+    methods = sorted({r["method"] for t in tasks for r in t["rows"]})
+    run = [t["name"] for t in tasks if t["rows"]]
+    cmd = f"skyscan bench {suite.suite} --out DIR"
+    if methods and sorted(suite.methods) != methods:
+        cmd += " --methods " + " ".join(methods)
+    if run and len(run) < len(tasks):
+        cmd += " --tasks " + " ".join(run)
+    return cmd
 
 
 def results_json(data: dict) -> dict:
@@ -223,7 +238,7 @@ def markdown(data: dict) -> str:
     m = data["meta"]
     out = [f"# Leaderboard: {m['suite']} v{m['suite_version']}", "", m["description"], "",
            f"Suite file sha256 `{m['suite_sha256'][:16]}…`{'' if m['frozen'] else ' (not frozen: a draft)'};"
-           f" skyscan {m['skyscan_version']}. Regenerate with `skyscan bench {m['suite']} --out DIR` and "
+           f" skyscan {m['skyscan_version']}. Regenerate with `{m['command']}` and "
            f"`skyscan leaderboard DIR --out leaderboards/{m['suite']}`. The same numbers, sortable and "
            "with curves: [index.html](index.html); machine-readable: [results.json](results.json).", "",
            "↑: higher is better, ↓: lower is better. Values are the mean over a method's runs ± the "

@@ -117,6 +117,9 @@ def test_failures_are_recorded_and_the_rest_go_on(tmp_path: Path, data_dir: Path
     readme = (lb / "README.md").read_text()
     assert "coverage ↑" in readme and "frame_p50_ms [ms] ↓" in readme
     assert "**test-crashes failed**: `RunError: test-crashes on" in readme
+    # a `*` suite run for three methods: the command to get these rows back names them
+    assert ("Regenerate with `skyscan bench tinytest --out DIR --methods grid-gauss test-crashes "
+            "test-oracle` and `skyscan leaderboard DIR --out leaderboards/tinytest`") in readme
     res = json.loads((lb / "results.json").read_text())
     main_task = res["tasks"][0]
     assert main_task["columns"] == ["rank", "method", "tracking.coverage", "tracking.mota", "timing.frame_p50_ms"]
@@ -231,6 +234,15 @@ def test_tasks_select_part_of_a_suite(tmp_path: Path, data_dir: Path):
     assert [(s["task"], s["run"]) for s in statuses] == [("main", "s0")]
     assert "Not run in these results." in (write_leaderboard(tmp_path / "r", tmp_path / "lb") and
                                            (tmp_path / "lb" / "README.md").read_text())
+    assert ("`skyscan bench tinytest --out DIR --methods grid-gauss --tasks main`"
+            in (tmp_path / "lb" / "README.md").read_text())
+    # a suite that lists exactly the methods run needs no --methods
+    listed = tmp_path / "listed"
+    shutil.copytree(tmp_path / "r", listed)
+    (listed / "suite.yaml").write_text((listed / "suite.yaml").read_text().replace(
+        'methods: ["*"]', 'methods: ["grid-gauss"]'))
+    write_leaderboard(listed, tmp_path / "lb-listed")
+    assert "`skyscan bench tinytest --out DIR --tasks main`" in (tmp_path / "lb-listed" / "README.md").read_text()
 
 
 def test_unknown_methods_fail_before_any_dataset_is_generated(tmp_path: Path):

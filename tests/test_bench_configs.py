@@ -64,3 +64,21 @@ def test_a_published_report_is_of_the_current_suite(name):
         pytest.skip(f"{name}: not published")
     loaded = load_suite(name)
     assert report.read_text().startswith(f"# Leaderboard: {name} v{loaded.suite.version}\n")
+
+
+@pytest.mark.parametrize("name", SUITES)
+def test_a_published_report_says_the_command_that_reruns_its_rows(name):
+    """The report's "Regenerate with" command must give its table back: a report of a few methods
+    of a `*` suite that said only `skyscan bench NAME` reran every registered method."""
+    import json
+    import re
+    report = LEADERBOARDS_DIR / name / "README.md"
+    if not report.is_file():
+        pytest.skip(f"{name}: not published")
+    cmd = re.search(r"Regenerate with `(skyscan bench [^`]*)`", report.read_text()).group(1)
+    tasks = json.loads((report.parent / "results.json").read_text())["tasks"]
+    rows = sorted({r["method"] for t in tasks for r in t["rows"]})
+    listed = re.search(r"--methods ([\w\- ]+?)(?: --|$)", cmd)
+    ranks = load_suite(name).suite.methods
+    assert (listed.group(1).split() if listed else sorted(ranks)) == rows, cmd
+    assert f"skyscan bench {name} --out DIR" in cmd
