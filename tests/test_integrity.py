@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
-from mcap.stream_reader import CRCValidationError
+from mcap.exceptions import McapError
+from mcap.stream_reader import CRCValidationError, StreamReader
 from mcap.writer import CompressionType, Writer
 
 from skyscan.errors import CorruptFileError, FormatError, ManifestError, SchemaError
@@ -134,6 +135,24 @@ def test_a_flipped_byte_in_the_metadata_record_is_caught_by_validate(dataset: Pa
         assert r.info.preset != "handmade"
     report = validate_dataset(dataset)
     assert any("seq000.mcap: data section: CRC mismatch" in p for p in report.problems), report.problems
+
+
+def test_a_flipped_byte_in_the_data_end_record_is_caught_by_validate(dataset: Path):
+    """The DataEnd record's length sits after the bytes its CRC covers and before the summary's:
+    no CRC sees it, yet a reader that walks the records (the mcap package's stream reader) is lost."""
+    path = dataset / "sequences" / "seq000.mcap"
+    data = path.read_bytes()
+    summary_start = struct.unpack("<Q", data[-8 - 20:-8 - 12])[0]
+    at = summary_start - 13  # opcode 0x0F, u64 length 4, u32 CRC
+    assert data[at] == 0x0F and struct.unpack_from("<Q", data, at + 1)[0] == 4
+    _flip(path, at + 1)
+    with SequenceReader(path) as r:  # the frames themselves are intact
+        assert len(list(r)) == 3
+    with open(path, "rb") as f, pytest.raises(McapError):  # the mcap package's record walk is lost
+        list(StreamReader(f).records)
+    report = validate_dataset(dataset)
+    assert any(f"seq000.mcap: corrupt MCAP data (the DataEnd record at byte {at} says it is 68 bytes "
+               "long, not 4)" in p for p in report.problems), report.problems
 
 
 def _foreign(path: Path, schema=("sensor_msgs/msg/PointCloud2", "ros2msg"), message_encoding="cdr",

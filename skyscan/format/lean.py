@@ -109,8 +109,11 @@ def check_data_section(f: BinaryIO, summary_start: int, block: int = 1 << 22) ->
         return
     f.seek(end)
     rec = f.read(_RECORD.size + 4)
-    if rec[0] != _OP_DATA_END:
+    op, length = _RECORD.unpack_from(rec)
+    if op != _OP_DATA_END:
         raise ChunkError(f"no DataEnd record before the summary (byte {end})")
+    if length != 4:  # the one field no CRC covers: a reader walking the records would lose its way
+        raise ChunkError(f"the DataEnd record at byte {end} says it is {length} bytes long, not 4")
     (crc,) = _U32.unpack_from(rec, _RECORD.size)
     if crc == 0:
         return
