@@ -94,8 +94,9 @@ def test_exported_sequence_imports_back_to_the_same_points(exported, tmp_path: P
             np.testing.assert_allclose(b.sensor_pose, a.sensor_pose, atol=1e-12)  # from /tf
 
 
-def _velodyne_style_bag(path: Path) -> None:
-    """A bag as velodyne_pointcloud writes it: an organized cloud, float32 ``time`` in seconds."""
+def _velodyne_style_bag(path: Path, cut: int | None = None) -> None:
+    """A bag as velodyne_pointcloud writes it: an organized cloud, float32 ``time`` in seconds
+    (the second message's bytes cut to ``cut`` where given)."""
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
 
@@ -123,7 +124,8 @@ def _velodyne_style_bag(path: Path) -> None:
                     sec=stamp // 10**9, nanosec=stamp % 10**9), frame_id="velodyne"),
                 height=2, width=3, fields=fields, is_bigendian=False, point_step=32, row_step=96,
                 data=np.frombuffer(pts.tobytes(), np.uint8), is_dense=False)
-            w.write(conn, stamp, ts.serialize_cdr(msg, "sensor_msgs/msg/PointCloud2"))
+            raw = ts.serialize_cdr(msg, "sensor_msgs/msg/PointCloud2")
+            w.write(conn, stamp, raw[:cut] if k == 1 and cut is not None else raw)
 
 
 def test_import_a_driver_style_bag(tmp_path: Path):
@@ -154,6 +156,42 @@ def test_import_errors_are_one_clear_line(tmp_path: Path, exported):
     (tmp_path / "empty").mkdir()
     with pytest.raises(FormatError, match="not a rosbag2 folder"):
         ros2.import_bags(tmp_path / "empty", "/points", tmp_path / "c")
+
+
+def test_a_message_that_does_not_decode_is_one_clear_line(tmp_path: Path):
+    """A cloud cut short (a recorder killed mid-write, a bad copy): rosbags' own error said only
+    "Missing string terminator at offset 160." from deep inside; now the bag and message are named,
+    and nothing is written."""
+    _velodyne_style_bag(tmp_path / "drive", cut=40)  # inside the header's frame_id
+    with pytest.raises(FormatError, match=r"drive: /velodyne_points: message 2 does not read \(AnyReaderError: "):
+        ros2.import_bags(tmp_path / "drive", "/velodyne_points", tmp_path / "ds", sensor="vlp16")
+    assert not (tmp_path / "ds").exists()  # so the same command can be rerun
+    # into an empty folder of the user's: the folder stays, empty; the good bag then imports there
+    (tmp_path / "mine").mkdir()
+    with pytest.raises(FormatError, match="message 2 does not read"):
+        ros2.import_bags(tmp_path / "drive", "/velodyne_points", tmp_path / "mine")
+    assert list((tmp_path / "mine").iterdir()) == []
+    _velodyne_style_bag(tmp_path / "good")
+    ros2.import_bags(tmp_path / "good", "/velodyne_points", tmp_path / "mine")
+    assert len(skyscan.open(tmp_path / "mine").sequences) == 1
+
+
+def test_an_import_replaces_an_earlier_one_only_with_overwrite(tmp_path: Path, capsys):
+    from skyscan.bench.cli import main
+
+    _velodyne_style_bag(tmp_path / "drive")
+    argv = ["import", "ros2", str(tmp_path / "drive"), "--topic", "/velodyne_points", "--out", str(tmp_path / "ds")]
+    assert main(argv) == 0
+    assert main(argv) == 1  # refused: it says to pass --overwrite, which import has
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].endswith("ds: holds a skyscan dataset; pass --overwrite to replace it"), err
+    assert main([*argv, "--overwrite"]) == 0
+    assert skyscan.open(tmp_path / "ds").sequences[0].id == "drive"
+    # a failing --overwrite leaves no dataset that looks complete (the old one was replaced)
+    _velodyne_style_bag(tmp_path / "cut", cut=40)
+    argv[2] = str(tmp_path / "cut")
+    assert main([*argv, "--overwrite"]) == 1
+    assert list((tmp_path / "ds").iterdir()) == []  # the folder was there before: it stays, empty
 
 
 def test_cloud_layouts_drivers_use():

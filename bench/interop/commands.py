@@ -25,13 +25,15 @@ def _report(manifest, out) -> int:
 def run_import_ros2(args: argparse.Namespace) -> int:
     from .ros2 import import_bags
 
-    return _report(import_bags(args.bag_dir, args.topic, args.out, sensor=args.sensor), args.out)
+    return _report(import_bags(args.bag_dir, args.topic, args.out, sensor=args.sensor,
+                                   overwrite=args.overwrite), args.out)
 
 
 def run_import_velodyne(args: argparse.Namespace) -> int:
     from .velodyne import import_pcap
 
-    return _report(import_pcap(args.pcap, args.model, args.out, calibration=args.calibration), args.out)
+    return _report(import_pcap(args.pcap, args.model, args.out, calibration=args.calibration,
+                                   overwrite=args.overwrite), args.out)
 
 
 def add_parsers(sub, common: argparse.ArgumentParser) -> None:
@@ -54,6 +56,7 @@ def add_parsers(sub, common: argparse.ArgumentParser) -> None:
     r.add_argument("--topic", required=True, help="the PointCloud2 topic, e.g. /velodyne_points")
     r.add_argument("--out", required=True, type=Path)
     r.add_argument("--sensor", default="unknown", help="sensor model name to record")
+    r.add_argument("--overwrite", action="store_true", help="replace a skyscan dataset already in --out")
     r.set_defaults(func=run_import_ros2)
     v = ims.add_parser("velodyne", parents=[common], help="a Velodyne PCAP capture")
     v.add_argument("pcap", type=Path)
@@ -61,4 +64,5 @@ def add_parsers(sub, common: argparse.ArgumentParser) -> None:
     v.add_argument("--calibration", type=Path, default=None,
                    help="a velodyne_pointcloud calibration YAML (default: the decoder's for the model)")
     v.add_argument("--out", required=True, type=Path)
+    v.add_argument("--overwrite", action="store_true", help="replace a skyscan dataset already in --out")
     v.set_defaults(func=run_import_velodyne)

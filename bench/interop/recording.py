@@ -7,6 +7,7 @@ every metric that needs no ground truth (timings, detections, track lengths) can
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import re
 from collections.abc import Callable, Iterable
@@ -41,8 +42,11 @@ def sequence_id(name: str) -> str:
 
 def write_recording(out: Path, sequences: Iterable[tuple[str, Iterable[Frame]]], *, source: dict,
                     sensor: str, generator: str, datasheet: dict[str, str],
-                    on_sequence: Callable[[str], None] | None = None) -> Manifest:
+                    on_sequence: Callable[[str], None] | None = None, overwrite: bool = False) -> Manifest:
     """Write ``(sequence id, frames)`` pairs to a new dataset folder ``out``.
+
+    An import is not resumable: if it fails (a message that does not decode, Ctrl-C), what it
+    wrote is removed again, so that the same command can simply be rerun.
 
     Parameters
     ----------
@@ -56,19 +60,35 @@ def write_recording(out: Path, sequences: Iterable[tuple[str, Iterable[Frame]]],
     config = {"import": source}
     config_yaml = yaml.safe_dump(config, sort_keys=False)
     digest = hashlib.sha256(config_yaml.encode()).hexdigest()
-    writer = DatasetWriter(Path(out), digest, mode="new")
+    out = Path(out)
+    existed = out.exists()
+    writer = DatasetWriter(out, digest, mode="overwrite" if overwrite else "new", resumable=False)
     order = []
-    for sid, frames in sequences:
-        info = SequenceInfo(sequence_id=sid, format_version=FORMAT_VERSION,
-                            skyscan_version=__version__, generator=generator, preset="", seed=0,
-                            config_sha256=digest, sensor=sensor)
-        with SequenceWriter(writer.sequence_path(sid), info, config_yaml, box_lifetime_ns=0) as w:
-            for frame in frames:
-                w.write(frame)
-        writer.add(w.record)
-        order.append(sid)
-        if on_sequence:
-            on_sequence(sid)
-    return writer.finish(name=Path(out).name, dataset_version="1", seed=0, preset="", config=config,
-                         order=order, splits={"test": order}, labelled=False,
-                         licence=UNKNOWN_LICENCE, datasheet=datasheet)
+    try:
+        for sid, frames in sequences:
+            info = SequenceInfo(sequence_id=sid, format_version=FORMAT_VERSION,
+                                skyscan_version=__version__, generator=generator, preset="", seed=0,
+                                config_sha256=digest, sensor=sensor)
+            with SequenceWriter(writer.sequence_path(sid), info, config_yaml, box_lifetime_ns=0) as w:
+                for frame in frames:
+                    w.write(frame)
+            writer.add(w.record)
+            order.append(sid)
+            if on_sequence:
+                on_sequence(sid)
+        return writer.finish(name=out.name, dataset_version="1", seed=0, preset="", config=config,
+                             order=order, splits={"test": order}, labelled=False,
+                             licence=UNKNOWN_LICENCE, datasheet=datasheet)
+    except BaseException:
+        _discard(writer, [writer.sequence_path(sid) for sid in order], remove_root=not existed)
+        raise
+
+
+def _discard(writer: DatasetWriter, written: list[Path], remove_root: bool) -> None:
+    """Remove an unfinished import: its sequence files and journal, then the folders if empty
+    (nothing else in them is touched)."""
+    for p in [*written, writer.journal]:
+        p.unlink(missing_ok=True)
+    for d in [writer.seq_dir, *([writer.root] if remove_root else [])]:
+        with contextlib.suppress(OSError):  # not empty: something else is in it, keep it
+            d.rmdir()

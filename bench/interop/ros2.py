@@ -250,6 +250,25 @@ def check_bag(bag: Path, topic: str) -> None:
         reader.close()
 
 
+def _messages(reader: AnyReader, bag: Path, connections: list, what: str) -> Iterator:
+    """The messages of ``connections``, deserialized; a chunk or a message that does not read is
+    one :class:`FormatError` naming the bag and the message (rosbags raises its own types)."""
+    it = reader.messages(connections=connections)
+    n = 0
+    while True:
+        try:
+            item = next(it, None)
+            if item is None:
+                return
+            conn, _, raw = item
+            msg = reader.deserialize(raw, conn.msgtype)
+        except Exception as e:
+            raise FormatError(f"{bag}: {what}: message {n + 1} does not read ({type(e).__name__}: "
+                              f"{e})") from None
+        n += 1
+        yield msg
+
+
 def iter_bag_frames(bag: Path, topic: str) -> Iterator[Frame]:
     """The clouds on ``topic`` of one bag as frames, streamed in the bag's order."""
     reader = _reader(bag)
@@ -257,11 +276,10 @@ def iter_bag_frames(bag: Path, topic: str) -> Iterator[Frame]:
         clouds = _cloud_connections(reader, bag, topic)
         poses = _Poses()
         tf = [c for c in reader.connections if c.topic in ("/tf", "/tf_static")]
-        for conn, _, raw in reader.messages(connections=tf) if tf else ():  # [] would mean all
-            poses.add(reader.deserialize(raw, conn.msgtype))
+        for msg in _messages(reader, bag, tf, "/tf") if tf else ():  # [] would mean all
+            poses.add(msg)
         last = -1
-        for conn, _, raw in reader.messages(connections=clouds):
-            msg = reader.deserialize(raw, conn.msgtype)
+        for msg in _messages(reader, bag, clouds, topic):
             stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
             if stamp <= last:
                 raise FormatError(f"{bag}: {topic}: cloud stamped {stamp} ns after one stamped "
@@ -276,7 +294,7 @@ def iter_bag_frames(bag: Path, topic: str) -> Iterator[Frame]:
 
 
 def import_bags(path: Path, topic: str, out: Path, sensor: str = "unknown",
-                on_sequence: Callable[[str], None] | None = None):
+                on_sequence: Callable[[str], None] | None = None, overwrite: bool = False):
     """``skyscan import ros2``: the clouds on ``topic`` of each bag as one unlabelled sequence."""
     bags = bag_dirs(path)
     for b in bags:  # every problem we can see is reported before anything is written
@@ -292,4 +310,4 @@ def import_bags(path: Path, topic: str, out: Path, sensor: str = "unknown",
     seqs = ((sequence_id(b.name), iter_bag_frames(b, topic)) for b in bags)
     return write_recording(out, seqs, source={"format": "ros2", "source": str(path), "topic": topic},
                            sensor=sensor, generator="skyscan.bench.interop.ros2",
-                           datasheet=datasheet, on_sequence=on_sequence)
+                           datasheet=datasheet, on_sequence=on_sequence, overwrite=overwrite)

@@ -183,7 +183,7 @@ def iter_pcap_frames(pcap: Path, model: str, calibration: Path | None = None) ->
 
 
 def import_pcap(pcap: Path, model: str, out: Path, calibration: Path | None = None,
-                on_sequence: Callable[[str], None] | None = None):
+                on_sequence: Callable[[str], None] | None = None, overwrite: bool = False):
     """``skyscan import velodyne``: every sweep of ``pcap`` as one unlabelled sequence."""
     pcap = Path(pcap)
     if not pcap.is_file():
@@ -214,4 +214,4 @@ def import_pcap(pcap: Path, model: str, out: Path, calibration: Path | None = No
               "calibration": str(calibration) if calibration else ""}
     return write_recording(out, [(sequence_id(pcap.stem), sweeps())], source=source, sensor=model,
                            generator="skyscan.bench.interop.velodyne", datasheet=datasheet,
-                           on_sequence=on_sequence)
+                           on_sequence=on_sequence, overwrite=overwrite)

@@ -78,8 +78,10 @@ class DatasetWriter:
         the last interval, which resume then writes again.
     """
 
-    def __init__(self, root: Path, config_sha256: str, mode: Mode = "new", sync_interval_s: float = 1.0):
+    def __init__(self, root: Path, config_sha256: str, mode: Mode = "new", sync_interval_s: float = 1.0,
+                 resumable: bool = True):
         self.root = Path(root)
+        self.resumable = resumable
         self.sync_interval_s = sync_interval_s
         self._last_sync = -float("inf")
         self.config_sha256 = config_sha256
@@ -101,7 +103,8 @@ class DatasetWriter:
         if mode == "new" and nonempty:
             if ours:
                 raise DatasetExistsError(f"{self.root}: holds a skyscan dataset; pass --overwrite to "
-                                         "replace it or --resume to complete an interrupted run")
+                                         "replace it" + (" or --resume to complete an interrupted run"
+                                                         if self.resumable else ""))
             raise DatasetExistsError(f"{self.root}: output folder is not empty and not a skyscan "
                                      "dataset; choose an empty or new folder")
         if mode == "overwrite" and nonempty:
