@@ -155,6 +155,20 @@ def test_a_flipped_byte_in_the_data_end_record_is_caught_by_validate(dataset: Pa
                "long, not 4)" in p for p in report.problems), report.problems
 
 
+def test_an_edited_config_in_the_manifest_is_caught_by_validate(dataset: Path):
+    """dataset.yaml's copy of the resolved config is covered by no CRC; each file's config.yaml
+    attachment is, so validate holds the one against the other."""
+    manifest = dataset / "dataset.yaml"
+    doc = yaml.safe_load(manifest.read_text())
+    assert doc["config"] == {"handmade": True}
+    assert validate_dataset(dataset).ok
+    manifest.write_text(manifest.read_text().replace("handmade: true", "handmade: false", 1))
+    assert yaml.safe_load(manifest.read_text())["config"] == {"handmade": False}
+    report = validate_dataset(dataset)
+    assert report.problems == [f"{manifest}: its config is not the config.yaml that 2 sequence file(s) "
+                               "were written from (seq000.mcap, …); the manifest was edited or damaged"]
+
+
 def _foreign(path: Path, schema=("sensor_msgs/msg/PointCloud2", "ros2msg"), message_encoding="cdr",
              topics=("/lidar/points", "/labels/boxes", "/labels/objects", "/tf")) -> None:
     """An MCAP with skyscan's topic names (and even its metadata record) but other schemas."""

@@ -6,11 +6,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 from ..errors import FormatError
 from .atomic import checksum_problem
-from .manifest import SEQUENCES_DIR, load_manifest, missing_sequence
+from .manifest import MANIFEST_NAME, SEQUENCES_DIR, load_manifest, missing_sequence
 from .reader import SequenceReader
-from .topics import POINTS_TOPIC
+from .topics import CONFIG_ATTACHMENT, POINTS_TOPIC
 
 
 @dataclass
@@ -43,6 +45,8 @@ def validate_dataset(root: Path, checksums: bool = False) -> ValidationReport:
         return report
     seq_dir = root / SEQUENCES_DIR
     listed = set()
+    parsed: dict[str, object] = {}  # each distinct config.yaml text, parsed once
+    unlike: list[Path] = []  # files whose config is not the manifest's
     for rec in manifest.sequences:
         path = seq_dir / rec.file
         listed.add(rec.file)
@@ -61,7 +65,14 @@ def validate_dataset(root: Path, checksums: bool = False) -> ValidationReport:
                 if uneven:
                     report.problems.append(f"{path}: topics have unequal message counts {uneven}")
                 found, points = r.verify()
-                r.config_yaml()  # the attachment's CRC
+                text = r.config_yaml()  # the attachment's CRC
+                if text not in parsed:
+                    try:
+                        parsed[text] = yaml.safe_load(text)
+                    except yaml.YAMLError:
+                        parsed[text] = None
+                if parsed[text] != manifest.config:
+                    unlike.append(path)
                 unsummarised = {t: n for t, n in found.items() if n != r.topic_counts[t]}
                 if unsummarised:
                     report.problems.append(f"{path}: the chunks hold {unsummarised} messages, the "
@@ -79,6 +90,10 @@ def validate_dataset(root: Path, checksums: bool = False) -> ValidationReport:
             if problem:
                 report.problems.append(problem)
         report.sequences += 1
+    if unlike:  # the manifest's copy of the config, which nothing else covers, changed
+        report.problems.append(f"{root / MANIFEST_NAME}: its config is not the {CONFIG_ATTACHMENT} that "
+                               f"{len(unlike)} sequence file(s) were written from ({unlike[0].name}"
+                               f"{', …' if len(unlike) > 1 else ''}); the manifest was edited or damaged")
     if seq_dir.is_dir():
         for extra in sorted(p.name for p in seq_dir.iterdir()):
             if extra not in listed:
