@@ -47,10 +47,15 @@ def _resolve_groups(doc: dict, source: str) -> GeneratorConfig:
     from_dict(SensorConfig, sensor, source=source, prefix="sensor")
     from_dict(SceneConfig, scene, source=source, prefix="scene")
     groups = []
+    if not isinstance(doc.get("groups") or [], list):
+        raise ConfigError(f"{source}: groups must be a list of mappings, not {doc['groups']!r}")
     for i, g in enumerate(doc.get("groups") or []):
         if not isinstance(g, dict):
             raise ConfigError(f"{source}: groups[{i}] must be a mapping")
         g = dict(g)
+        for key in ("sensor", "scene"):
+            if not isinstance(g.get(key) or {}, dict):
+                raise ConfigError(f"{source}: groups[{i}].{key} must be a mapping, not {g[key]!r}")
         g["sensor"] = merge(sensor, g.get("sensor") or {})
         g["scene"] = merge(scene, g.get("scene") or {})
         groups.append(g)
