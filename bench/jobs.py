@@ -38,11 +38,15 @@ from ..generators.dataset import generate_dataset
 from ..generators.presets import resolve
 from .evaluate import evaluate_run
 from .executors import Executor, run_jobs
-from .plain import plain
+from .plain import plain, read_json
 from .run import RunSpec, clear_run, run_method
 from .suites import LoadedSuite, SplitSpec, Suite, SuiteError, TaskSpec
 
 JOB_FILE = "job.json"
+#: What to do about a damaged record: a job's is redone (:func:`_finished`), the suite's is not.
+REDO_HINT = "rerun the same skyscan bench command on the folder: it runs that job again"
+SUITE_RECORD_HINT = ("it records which suite the folder holds: restore it, or run skyscan bench "
+                     "into a new folder")
 
 
 @dataclass(frozen=True)
@@ -163,6 +167,24 @@ def execute_job(job: Job) -> dict:
     return status
 
 
+def _finished(run_dir: Path, log: Callable[[str], None]) -> dict | None:
+    """The status of a finished job, or None to run it (again): not finished, or its record is
+    damaged (a disk fault, an edit), which is said and redone rather than failing the bench."""
+    done = run_dir / JOB_FILE
+    if not done.is_file():
+        return None
+    try:
+        status = read_json(done, SuiteError)
+        if status.get("status") not in ("done", "failed"):
+            raise SuiteError(f"{done}: damaged, status {status.get('status')!r}")
+        if status["status"] == "done":
+            read_json(run_dir / "metrics.json", SuiteError)  # what the leaderboard reads
+    except (SuiteError, OSError) as e:
+        log(f"{e}; running the job again")
+        return None
+    return status
+
+
 def run_suite(loaded: LoadedSuite, out: Path, *, only: list[str] | None = None,
               executor: Executor | None = None, workers: int | None = None,
               data_dir: Path | None = None, log: Callable[[str], None] | None = None,
@@ -207,7 +229,7 @@ def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | N
     previous = out / "suite.json"
     record = {"suite": suite.suite, "version": suite.version, "sha256": loaded.sha256,
               "frozen": loaded.frozen}
-    if previous.is_file() and json.loads(previous.read_text()) != record:
+    if previous.is_file() and read_json(previous, SuiteError, SUITE_RECORD_HINT) != record:
         raise SuiteError(f"{out}: holds results of another suite ({previous.read_text().strip()}); "
                          "use another --out")
     shutil.copyfile(loaded.path, out / "suite.yaml")
@@ -228,9 +250,9 @@ def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | N
     statuses: dict[Path, dict] = {}
     todo = []
     for job in jobs:
-        done = job.spec.out / JOB_FILE
-        if done.is_file():
-            statuses[job.spec.out] = json.loads(done.read_text())
+        status = _finished(job.spec.out, log)
+        if status is not None:
+            statuses[job.spec.out] = status
         else:
             clear_run(job.spec.out)
             todo.append(job)

@@ -32,8 +32,8 @@ from skyscan.errors import SkyscanError
 from skyscan.format.atomic import write_text
 from skyscan.version import __version__
 
-from .jobs import JOB_FILE
-from .plain import plain
+from .jobs import JOB_FILE, REDO_HINT, SUITE_RECORD_HINT
+from .plain import plain, read_json
 from .suites import Suite, TaskSpec
 
 ARROW = {"higher": "↑", "lower": "↓"}
@@ -87,6 +87,18 @@ def _check_columns(task: TaskSpec, metrics: list[dict], suite_file: Path) -> Non
                                    f"metrics.json; its {section} metrics are {', '.join(have)}")
 
 
+def _metrics(path: Path) -> dict:
+    """A run's metrics.json, with the metadata the report needs; one clear error if damaged."""
+    m = read_json(path, LeaderboardError, REDO_HINT)
+    try:
+        meta = m["meta"]
+        _ = [meta["dataset"][k] for k in ("name", "dataset_version", "preset", "seed", "sha256")]
+        _ = meta["run"]["finished"]
+    except (KeyError, TypeError) as e:
+        raise LeaderboardError(f"{path}: damaged, its meta lacks {e}; {REDO_HINT}") from None
+    return m
+
+
 def collect(results_dir: Path) -> dict:
     """Everything the report shows, as plain data (this is ``results.json`` plus curves)."""
     results_dir = Path(results_dir)
@@ -95,7 +107,7 @@ def collect(results_dir: Path) -> dict:
         raise LeaderboardError(f"{results_dir}: no suite.yaml/suite.json; not a 'skyscan bench' results "
                                "folder")
     suite = from_dict(Suite, yaml.safe_load(suite_file.read_text()), source=str(suite_file))
-    record = json.loads(record_file.read_text())
+    record = read_json(record_file, LeaderboardError, SUITE_RECORD_HINT)
     tasks, curves, datasets, hosts, dates, loads, commits = [], {}, {}, {}, [], [], set()
     for task in suite.tasks:
         rows, task_metrics = [], []
@@ -104,10 +116,11 @@ def collect(results_dir: Path) -> dict:
             runs = sorted(p for p in mdir.iterdir() if (p / JOB_FILE).is_file())
             if not runs:
                 continue
-            jobs = [json.loads((p / JOB_FILE).read_text()) for p in runs]
-            done = [p for p, j in zip(runs, jobs) if j["status"] == "done"]
-            metrics = [json.loads((p / "metrics.json").read_text()) for p in done]
-            errors = sorted({j["error"] for j in jobs if j["status"] != "done"})
+            jobs = [read_json(p / JOB_FILE, LeaderboardError, REDO_HINT) for p in runs]
+            done = [p for p, j in zip(runs, jobs) if j.get("status") == "done"]
+            metrics = [_metrics(p / "metrics.json") for p in done]
+            errors = sorted({str(j.get("error", f"status {j.get('status')!r}")) for j in jobs
+                             if j.get("status") != "done"})
             task_metrics += metrics
             cells = {}
             for col in task.columns:

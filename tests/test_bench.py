@@ -203,6 +203,38 @@ def test_killed_bench_resumes_to_the_same_results(tmp_path: Path, data_dir: Path
     assert any("4 already finished" in line for line in lines)
 
 
+def test_a_damaged_record_is_one_error_and_the_bench_redoes_its_job(tmp_path: Path, data_dir: Path, capsys):
+    """A job.json or metrics.json that a disk fault or an edit broke: the leaderboard names it and
+    says what to do, and rerunning the bench runs that job (and only it) again."""
+    suite = write_suite(tmp_path / "suite", shuffles=1)
+    out = tmp_path / "results"
+    run = lambda: run_suite(load_suite(suite, allow_unfrozen=True), out, only=["grid-gauss"],  # noqa: E731
+                            workers=1, data_dir=data_dir, log=lines.append)
+    lines: list[str] = []
+    run()
+    before = _all_runs(out)
+    job, metrics = out / "runs/main/grid-gauss/s0/job.json", out / "runs/shuf/grid-gauss/s0-shuffle00/metrics.json"
+    intact = job.read_text()
+    for path, damage in ((job, intact[:40]), (metrics, "[1, 2]")):
+        job.write_text(intact)
+        path.write_text(damage)
+        assert main(["leaderboard", str(out), "--out", str(tmp_path / "lb")]) == 1
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"skyscan leaderboard: error: {path}: damaged, "), err
+        assert err[0].endswith("rerun the same skyscan bench command on the folder: it runs that job again")
+    job.write_text(intact[:40])
+    lines.clear()
+    run()
+    assert sum("damaged" in line and "running the job again" in line for line in lines) == 2, lines
+    assert any("2 jobs for 1 methods, 0 already finished" in line for line in lines), lines
+    assert _all_runs(out) == before
+    assert main(["leaderboard", str(out), "--out", str(tmp_path / "lb")]) == 0
+    # the suite's own record is not guessed at: one error, restore it or use a new folder
+    (out / "suite.json").write_text("{")
+    with pytest.raises(SuiteError, match=r"suite.json: damaged, not valid JSON .*restore it, or run skyscan bench into a new folder"):
+        run()
+
+
 def test_results_folder_of_another_suite_is_refused(tmp_path: Path, data_dir: Path):
     suite = write_suite(tmp_path / "suite")
     out = tmp_path / "results"
