@@ -110,6 +110,41 @@ def test_bad_files_are_one_clear_error(tmp_path: Path, dataset: Path):
         read_predictions(dataset / "sequences" / "seq000.mcap")
 
 
+def _messages_without_crcs(data: bytes) -> list[bytes] | None:
+    """The messages as the mcap package reads them with its CRC checks off (None if it fails)."""
+    import io
+    try:
+        return [m.data for _, _, m in make_reader(io.BytesIO(data)).iter_messages()]
+    except Exception:
+        return None
+
+
+def test_a_flipped_byte_is_an_error_never_other_predictions(tmp_path: Path):
+    """A bit flip that zstd still decodes changes detections silently unless the chunk CRC is
+    checked (65 of 1000 random flips of a real predictions file did, before): now it is one error.
+    A flip that zstd cannot decode is one error too, not zstandard's traceback."""
+    path = tmp_path / "seq.mcap"
+    with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
+        for i in range(3):
+            w.write(_result(1_000 + 100 * i, 400, i))
+    data = path.read_bytes()
+    clean = _messages_without_crcs(data)
+    with open(path, "rb") as f:
+        (chunk,) = make_reader(f).get_summary().chunk_indexes
+    start = chunk.chunk_start_offset + 9 + 8 + 8 + 8 + 4 + 4 + len("zstd") + 8  # the compressed records
+    assert data[start:start + 4] == b"\x28\xb5\x2f\xfd"  # zstd's frame magic
+    silent = next(k for k in range(start + 4, start + chunk.compressed_size)
+                  if (m := _messages_without_crcs(data[:k] + bytes([data[k] ^ 1]) + data[k + 1:]))
+                  is not None and m != clean)
+    flipped = tmp_path / "flipped.mcap"
+    flipped.write_bytes(data[:silent] + bytes([data[silent] ^ 1]) + data[silent + 1:])
+    with pytest.raises(FormatError, match=r"flipped.mcap: unreadable predictions \(.*CRC"):
+        read_predictions(flipped)
+    flipped.write_bytes(data[:start] + b"\0\0\0\0" + data[start + 4:])
+    with pytest.raises(FormatError, match=r"flipped.mcap: unreadable predictions \(ZstdError: "):
+        read_predictions(flipped)
+
+
 def test_opening_a_predictions_file_as_a_sequence_says_what_it_is(tmp_path: Path):
     import skyscan
 

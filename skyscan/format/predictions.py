@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import base64
 import json
+import struct
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -32,10 +33,12 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from foxglove_schemas_protobuf.TextPrimitive_pb2 import TextPrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.duration_pb2 import Duration
+from google.protobuf.message import DecodeError
 from google.protobuf.timestamp_pb2 import Timestamp
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
+from zstandard import ZstdError
 
 from ..errors import FormatError
 from ..results import DETECTION_FIELDS, Detections, FrameResult, TrackState
@@ -245,7 +248,7 @@ def read_predictions(path: Path) -> tuple[PredictionsInfo, list[FrameResult]]:
     check_container(path)
     try:
         with open(path, "rb") as f:
-            reader = make_reader(f)
+            reader = make_reader(f, validate_crcs=True)  # a flipped byte is an error, not a score
             meta = next((m.metadata for m in reader.iter_metadata() if m.name == METADATA_NAME), None)
             if meta is None:
                 raise FormatError(f"{path}: no '{METADATA_NAME}' metadata record; not a predictions file")
@@ -264,7 +267,7 @@ def read_predictions(path: Path) -> tuple[PredictionsInfo, list[FrameResult]]:
                     tracks[t] = tr
     except FormatError:
         raise
-    except (McapError, ValueError, KeyError, TypeError) as e:
+    except (McapError, ValueError, KeyError, TypeError, struct.error, ZstdError, DecodeError) as e:
         raise FormatError(f"{path}: unreadable predictions ({type(e).__name__}: {e})") from None
     if set(dets) != set(tracks):
         raise FormatError(f"{path}: {DETECTIONS_TOPIC} and {TRACKS_TOPIC} cover different frames")
