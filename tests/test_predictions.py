@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -142,6 +143,12 @@ def test_a_flipped_byte_is_an_error_never_other_predictions(tmp_path: Path):
         read_predictions(flipped)
     flipped.write_bytes(data[:start] + b"\0\0\0\0" + data[start + 4:])
     with pytest.raises(FormatError, match=r"flipped.mcap: unreadable predictions \(ZstdError: "):
+        read_predictions(flipped)
+    # the chunk's uncompressed size (outside every CRC), which the mcap package sizes its buffer by
+    size_at = chunk.chunk_start_offset + 9 + 8 + 8
+    assert struct.unpack_from("<Q", data, size_at)[0] == chunk.uncompressed_size
+    flipped.write_bytes(data[:size_at] + struct.pack("<Q", (1 << 64) - 1) + data[size_at + 8:])
+    with pytest.raises(FormatError, match=r"flipped.mcap: unreadable predictions \(OverflowError: .*damaged"):
         read_predictions(flipped)
 
 

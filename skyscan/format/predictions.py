@@ -269,6 +269,9 @@ def read_predictions(path: Path) -> tuple[PredictionsInfo, list[FrameResult]]:
         raise
     except (McapError, ValueError, KeyError, TypeError, struct.error, ZstdError, DecodeError) as e:
         raise FormatError(f"{path}: unreadable predictions ({type(e).__name__}: {e})") from None
+    except (OverflowError, MemoryError, OSError) as e:  # the mcap package trusts the file's sizes
+        raise FormatError(f"{path}: unreadable predictions ({type(e).__name__}: {e or 'out of memory'}; "
+                          "a size or offset in the file is impossible: it is damaged)") from None
     if set(dets) != set(tracks):
         raise FormatError(f"{path}: {DETECTIONS_TOPIC} and {TRACKS_TOPIC} cover different frames")
     results = [FrameResult(timestamp_ns=t, clusters=dets[t][0], detections=dets[t][1],
