@@ -103,6 +103,29 @@ def _available(module: str) -> bool:
         return False
 
 
+def read_timings(path: Path) -> pd.DataFrame:
+    """A run's ``timings.csv``: sequence and frame, then seconds per frame and per stage (numbers,
+    or empty for a stage a frame skipped); one clear error if it is missing or damaged."""
+    try:
+        table = pd.read_csv(path, dtype={"sequence": str})
+        if not isinstance(table.index, pd.RangeIndex):  # pandas' reading of rows longer than the header
+            raise ValueError("rows with more fields than the header")
+        for col in ("sequence", "frame", "timestamp_ns", "frame_s"):
+            if col in table and table[col].isna().any():
+                raise ValueError(f"an empty {col} in row {int(table[col].isna().argmax()) + 1}")
+        odd = [c for c in table.columns[4:] if not str(c).endswith("_s")]
+        if list(table.columns[:4]) != ["sequence", "frame", "timestamp_ns", "frame_s"] or odd:
+            raise ValueError(f"columns {', '.join(map(str, table.columns))}, not sequence, frame, "
+                             "timestamp_ns, frame_s and the stages' <stage>_s")
+        for col in table.columns[1:]:
+            table[col] = pd.to_numeric(table[col], errors="raise")
+    except FileNotFoundError:
+        raise EvaluationError(f"{path}: missing; rerun 'skyscan run'") from None
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as e:
+        raise EvaluationError(f"{path}: damaged ({' '.join(str(e).split())}); rerun 'skyscan run'") from None
+    return table
+
+
 def evaluate_run(run_dir: Path, dataset: Path | None = None) -> dict:
     """Evaluate ``run_dir``; write ``metrics.json`` and ``tables/``, and return the metrics.
 
@@ -119,7 +142,7 @@ def evaluate_run(run_dir: Path, dataset: Path | None = None) -> dict:
         raise EvaluationError(problem)
     protocol = {**DEFAULT_PROTOCOL, **(run.get("protocol") or {})}
     samples, sequences = gather(run, ds, run_dir)
-    timings = pd.read_csv(run_dir / TIMINGS_FILE)
+    timings = read_timings(run_dir / TIMINGS_FILE)
     inputs = EvalInputs(samples, sequences, timings, protocol,
                         tracker=(run["method"] or {}).get("tracker") is True)
 

@@ -24,10 +24,9 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy import stats
 
-from skyscan.config import from_dict
+from skyscan.config import from_dict, read_yaml
 from skyscan.errors import SkyscanError
 from skyscan.format.atomic import write_text
 from skyscan.version import __version__
@@ -106,7 +105,7 @@ def collect(results_dir: Path) -> dict:
     if not suite_file.is_file() or not record_file.is_file():
         raise LeaderboardError(f"{results_dir}: no suite.yaml/suite.json; not a 'skyscan bench' results "
                                "folder")
-    suite = from_dict(Suite, yaml.safe_load(suite_file.read_text()), source=str(suite_file))
+    suite = from_dict(Suite, read_yaml(suite_file), source=str(suite_file))
     record = read_json(record_file, LeaderboardError, SUITE_RECORD_HINT)
     tasks, curves, datasets, hosts, dates, loads, commits = [], {}, {}, {}, [], [], set()
     for task in suite.tasks:

@@ -348,7 +348,7 @@ def read_run_record(run_dir: Path) -> dict:
         raise RunError(f"{path}: missing; {run_dir} is not a finished run (rerun 'skyscan run')")
     try:
         doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
+    except (yaml.YAMLError, UnicodeDecodeError) as e:
         raise RunError(f"{path}: not valid YAML ({' '.join(str(e).split())})") from None
     return doc if isinstance(doc, dict) else {}
 
@@ -364,10 +364,22 @@ def dataset_mismatch(ds: Dataset, run: dict, run_dir: Path) -> str | None:
             f"{str(want)[:12]}…)")
 
 
+#: The parts of ``run.yaml`` that evaluation reads, and their fields.
+RECORD_FIELDS = {"method": ("name", "params"),
+                 "dataset": ("path", "name", "dataset_version", "sha256", "seed", "sequences"),
+                 "train": ("name", "dataset_version", "sha256", "seed", "sequences")}
+
+
 def load_run(run_dir: Path) -> dict:
     """``run.yaml`` of a finished run; a clear error for an unfinished or foreign folder."""
     doc = read_run_record(run_dir)
     path = Path(run_dir) / RUN_FILE
     if "method" not in doc or "dataset" not in doc:
         raise RunError(f"{path}: not a skyscan run record (no method or dataset)")
+    for key, fields in RECORD_FIELDS.items():  # what evaluate reads: damage is one line, not a KeyError
+        part = doc.get(key)
+        missing = [f for f in fields if not isinstance(part, dict) or f not in part]
+        if missing or (key != "method" and not isinstance(part.get("sequences"), list)):
+            what = f"{key}.{missing[0]}" if missing else f"{key}.sequences (a list)"
+            raise RunError(f"{path}: damaged or edited run record: no {what}; rerun 'skyscan run'")
     return doc

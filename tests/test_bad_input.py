@@ -73,6 +73,14 @@ def test_bad_yaml_is_one_line_and_writes_nothing(tmp_path: Path, capsys, case, t
     assert not out.exists()
 
 
+def test_a_config_that_is_not_utf8_is_one_line(tmp_path: Path, capsys):
+    cfg = tmp_path / "latin1.yaml"
+    cfg.write_bytes("preset: tiny\ndescription: Gelände\n".encode("latin-1"))
+    assert main(["generate", str(cfg), "--out", str(tmp_path / "out"), "--no-progress"]) == 1
+    line = _one_line(capsys)
+    assert line.startswith(f"skyscan generate: error: {cfg}: not valid YAML ('utf-8' codec can't decode"), line
+
+
 def _unwritable(tmp_path: Path, request) -> Path:
     """A folder this process cannot write into, also as root (which ignores permission bits)."""
     d = tmp_path / "readonly"

@@ -118,6 +118,39 @@ def test_failures_name_method_sequence_and_frame(tiny_dataset: Path, tmp_path: P
         evaluate_run(tmp_path / "a")
 
 
+def test_a_damaged_run_folder_is_one_error_naming_its_file(tiny_dataset: Path, tmp_path: Path, test_methods):
+    """Found by a fuzz of a run folder: run.yaml without a field evaluate reads was a KeyError, a
+    timings.csv with a garbled number pandas' ValueError or ParserError."""
+    import shutil
+
+    run_method(RunSpec("test-oracle", tiny_dataset, tmp_path / "r"))
+    evaluate_run(tmp_path / "r")
+    cases = [("run.yaml", lambda t: t.replace("  seed: 0\n", "  sed: 0\n", 2),
+              r"run.yaml: damaged or edited run record: no dataset.seed; rerun 'skyscan run'"),
+             ("run.yaml", lambda t: t.replace("\n  sequences:\n", "\n  sequences: 3\n  old:\n", 1),
+              r"run.yaml: damaged or edited run record: no dataset.sequences \(a list\)"),
+             ("timings.csv", lambda t: t.replace("0.001", "0.0@1", 1),
+              r"timings.csv: damaged \(Unable to parse string '0.0@1' at position 0\); rerun 'skyscan run'"),
+             ("timings.csv", lambda t: t.replace("\n", ",7,8\n", 3).replace(",7,8", "", 1),
+              r"timings.csv: damaged \(rows with more fields than the header\)"),
+             ("timings.csv", lambda t: t.replace("\n", ",7,8\n", 3),
+              r"timings.csv: damaged \(columns sequence, frame, timestamp_ns, frame_s, segment_s, track_s, 7, 8, not "),
+             ("timings.csv", lambda t: t.replace("timestamp_ns", "timestamp", 1),
+              r"timings.csv: damaged \(columns sequence, frame, timestamp, frame_s"),
+             ("timings.csv", lambda t: "\n".join(t.splitlines()[:2] + [",".join(t.splitlines()[2].split(",")[:3])]),
+              r"timings.csv: damaged \(an empty frame_s in row 2\)"),
+             ("timings.csv", lambda t: "", r"timings.csv: damaged \(No columns to parse from file\)")]
+    for k, (name, damage, message) in enumerate(cases):
+        run = tmp_path / f"r{k}"
+        shutil.copytree(tmp_path / "r", run)
+        (run / name).write_text(damage((run / name).read_text()))
+        with pytest.raises((RunError, EvaluationError), match=message):
+            evaluate_run(run)
+    (run / "run.yaml").write_bytes(b"run_format: 1\nmethod: \xe6\n")
+    with pytest.raises(RunError, match=r"run.yaml: not valid YAML \('utf-8' codec can't decode byte 0xe6"):
+        evaluate_run(run)
+
+
 def test_evaluate_refuses_another_dataset(tiny_dataset: Path, dataset: Path, tmp_path: Path, test_methods):
     run_method(RunSpec("test-oracle", tiny_dataset, tmp_path / "r"))
     with pytest.raises(EvaluationError, match="is not the dataset"):
