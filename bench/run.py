@@ -266,7 +266,7 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
     method = build_method(spec.method, dict(spec.params), spec.seed)
     key = fit_key(spec.method, method.get_params(), dataset_sha256(train_ds), train_ids)
     t0 = time.perf_counter()
-    cached = load_fitted(spec.fit_cache, key)
+    cached = load_fitted(spec.fit_cache, key, type(method))
     if cached is not None:
         method = cached
     else:

@@ -151,6 +151,26 @@ def test_a_damaged_run_folder_is_one_error_naming_its_file(tiny_dataset: Path, t
         evaluate_run(run)
 
 
+def test_a_fit_is_cached_and_a_damaged_cache_is_fitted_again(tiny_dataset: Path, tmp_path: Path):
+    """The bench's fit cache: the second run takes the fit, predicting the same bytes; a cache
+    file that no longer loads is fitted again and rewritten, not a failed job."""
+    cache = tmp_path / "models"
+    runs = [tmp_path / f"r{k}" for k in range(3)]
+    spec = lambda out: RunSpec("rbnn-features", tiny_dataset, out, fit_cache=cache)  # noqa: E731
+    cached = []
+    for k, out in enumerate(runs):
+        if k == 2:
+            (pkl,) = cache.glob("*.pkl")
+            pkl.write_bytes(pkl.read_bytes()[:100])
+        run_method(spec(out))
+        cached.append(yaml.safe_load((out / "run.yaml").read_text())["train"]["fit_cached"])
+    assert cached == [False, True, False]
+    preds = [{p.name: p.read_bytes() for p in (out / "predictions").iterdir()} for out in runs]
+    assert preds[0] == preds[1] == preds[2] and preds[0]
+    run_method(spec(tmp_path / "r3"))  # rewritten whole: it loads again
+    assert yaml.safe_load((tmp_path / "r3" / "run.yaml").read_text())["train"]["fit_cached"] is True
+
+
 def test_evaluate_refuses_another_dataset(tiny_dataset: Path, dataset: Path, tmp_path: Path, test_methods):
     run_method(RunSpec("test-oracle", tiny_dataset, tmp_path / "r"))
     with pytest.raises(EvaluationError, match="is not the dataset"):
