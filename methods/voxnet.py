@@ -18,6 +18,8 @@ dropout 0.3 -> fully connected 128 -> leaky ReLU -> dropout 0.4 -> 2 logits (sof
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -284,9 +286,9 @@ class VoxNetClassifier:
         """A checkpoint: format, parameters, grid size, weights and ``extra`` (plain values only)."""
         if not hasattr(self, "net_"):
             raise ClassifierError("VoxNetClassifier.save before fit")
-        torch.save({"format": CHECKPOINT_FORMAT, "kind": "voxnet", "params": self.get_params(),
-                    "size": int(self.size_), "state_dict": self.net_.state_dict(), "extra": extra or {}},
-                   Path(path))
+        ckpt = {"format": CHECKPOINT_FORMAT, "kind": "voxnet", "params": self.get_params(),
+                "size": int(self.size_), "state_dict": self.net_.state_dict(), "extra": extra or {}}
+        torch.save(ckpt | {"sha256": _checkpoint_digest(ckpt)}, Path(path))
 
     @staticmethod
     def read_extra(path: Path) -> dict:
@@ -305,6 +307,17 @@ class VoxNetClassifier:
         return clf
 
 
+def _checkpoint_digest(ckpt: dict) -> str:
+    """sha256 of what a checkpoint holds: size, parameters, ``extra`` and every weight (name, dtype,
+    shape, bytes). torch's file has no checksum of its own: a flipped byte in a weight loads."""
+    h = hashlib.sha256(json.dumps({k: ckpt[k] for k in ("size", "params", "extra")}, sort_keys=True,
+                                  default=str).encode())
+    for name, t in ckpt["state_dict"].items():
+        h.update(f"{name}:{t.dtype}:{tuple(t.shape)}".encode())
+        h.update(t.detach().cpu().contiguous().numpy().tobytes())
+    return h.hexdigest()
+
+
 def _read_checkpoint(path: Path) -> dict:
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
@@ -312,6 +325,10 @@ def _read_checkpoint(path: Path) -> dict:
         raise ClassifierError(f"{path}: not a readable checkpoint ({type(e).__name__}: {e})") from e
     if not isinstance(ckpt, dict) or ckpt.get("kind") != "voxnet" or ckpt.get("format") != CHECKPOINT_FORMAT:
         raise ClassifierError(f"{path}: not a VoxNet checkpoint of format {CHECKPOINT_FORMAT}")
+    # checkpoints saved before the digest have none; every one saved since is checked
+    if "sha256" in ckpt and _checkpoint_digest(ckpt) != ckpt["sha256"]:
+        raise ClassifierError(f"{path}: damaged: its weights or parameters do not match the sha256 "
+                              "recorded when it was saved")
     return ckpt
 
 

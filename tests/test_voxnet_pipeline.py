@@ -74,6 +74,13 @@ def test_checkpoint_round_trip_with_weights_only(tmp_path):
     assert back.get_params() == clf.get_params()
     np.testing.assert_array_equal(back.predict_proba(X), clf.predict_proba(X))
     assert VoxNetClassifier.read_extra(path) == {"note": "x"}
+    # torch's file has no checksum: one flipped bit in a weight loaded as another detector
+    data = path.read_bytes()
+    weights = clf.net_.state_dict()["head.1.weight"].numpy().tobytes()
+    at = data.index(weights) + len(weights) // 2
+    (tmp_path / "flipped.pt").write_bytes(data[:at] + bytes([data[at] ^ 1]) + data[at + 1:])
+    with pytest.raises(ClassifierError, match=r"flipped.pt: damaged: its weights or parameters do not match"):
+        VoxNetClassifier.load(tmp_path / "flipped.pt")
     (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(ClassifierError, match="bad.pt"):
         VoxNetClassifier.load(tmp_path / "bad.pt")
