@@ -116,6 +116,30 @@ def test_resume_deletes_nothing_it_did_not_write(tmp_path: Path):
     assert sorted(p.name for p in (root / "sequences").iterdir()) == ["mine.txt", "seq000.mcap", "subdir"]
 
 
+def test_a_damaged_journal_line_is_one_error_saying_what_to_do(tmp_path: Path):
+    """Only a torn last line (a crash mid-append) is dropped on its own. A damaged line in the
+    middle is an error that says what to do; deleting it writes that sequence again."""
+    from skyscan.errors import ManifestError
+
+    root = tmp_path / "ds"
+    w = DatasetWriter(root, "0" * 64)
+    for sid in ("seq000", "seq001", "seq002"):
+        with SequenceWriter(w.sequence_path(sid), make_info(sid), "{}\n", 0) as sw:
+            sw.write(make_frames()[0])
+        w.add(sw.record)
+    journal = root / ".skyscan-journal.jsonl"
+    lines = journal.read_text().splitlines()
+    assert len(lines) == 4  # the config line, then one per sequence
+    journal.write_text("\n".join(lines[:3] + [lines[3][:-9]]) + "\n")  # torn last line: dropped
+    assert set(DatasetWriter(root, "0" * 64, mode="resume").completed) == {"seq000", "seq001"}
+    journal.write_text("\n".join([lines[0], lines[1][:40] + "#" + lines[1][41:], *lines[2:]]) + "\n")
+    with pytest.raises(ManifestError, match=r"jsonl: line 2 is not JSON; the journal is damaged: "
+                                            r"delete that line to write its sequence again .* --overwrite"):
+        DatasetWriter(root, "0" * 64, mode="resume")
+    journal.write_text("\n".join([lines[0], *lines[2:]]) + "\n")  # the user deletes it
+    assert set(DatasetWriter(root, "0" * 64, mode="resume").completed) == {"seq001", "seq002"}
+
+
 def test_a_sequence_is_written_under_a_temporary_name_and_renamed(tmp_path: Path):
     """While a sequence is written, and after a crash, the file at its path is the old one."""
     path = tmp_path / "seq.mcap"

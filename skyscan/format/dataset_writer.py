@@ -60,6 +60,12 @@ def exclusive(root: Path) -> Iterator[None]:
         os.close(fd)  # releases the lock
 
 
+#: What to do about a damaged journal line (only a torn last line is dropped on its own: a line
+#: in the middle, or the first, which says which config the files were written from, is not guessed).
+DAMAGED_JOURNAL = ("; the journal is damaged: delete that line to write its sequence again (not the "
+                   "first line, which names the config), or pass --overwrite to start again")
+
+
 class DatasetWriter:
     """Create (or resume) the dataset folder ``root``; run it under :func:`exclusive` (as
     ``generate_dataset`` does), so that no second writer acts on the folder meanwhile.
@@ -183,9 +189,9 @@ class DatasetWriter:
             except json.JSONDecodeError:
                 if n == len(lines) - 1:  # a crash mid-append: drop the torn last line
                     break
-                raise ManifestError(f"{self.journal}: line {n + 1} is not JSON") from None
+                raise ManifestError(f"{self.journal}: line {n + 1} is not JSON{DAMAGED_JOURNAL}") from None
             if not isinstance(entry, dict):
-                raise ManifestError(f"{self.journal}: line {n + 1} is not a JSON object")
+                raise ManifestError(f"{self.journal}: line {n + 1} is not a JSON object{DAMAGED_JOURNAL}")
             if "stale" in entry:  # an old file an interrupted --overwrite had still to delete
                 continue
             if "config_sha256" in entry:
@@ -198,7 +204,7 @@ class DatasetWriter:
                 rec = SequenceRecord(**entry)
             except TypeError:
                 raise ManifestError(f"{self.journal}: line {n + 1} is not a sequence record "
-                                    f"(keys {', '.join(map(str, entry))})") from None
+                                    f"(keys {', '.join(map(str, entry))}){DAMAGED_JOURNAL}") from None
             path = self.seq_dir / rec.file
             if not file_problem(rec.file) and path.is_file() and sha256_file(path) == rec.sha256:
                 done[rec.id] = rec
