@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import math
+import re
+from typing import Any
 
 from skyscan.errors import ConfigError
 
@@ -17,3 +20,48 @@ def positive_finite(flag: str, value: float | None) -> None:
     """:class:`ConfigError` unless ``value`` (None: not given) is a finite number above 0."""
     if value is not None and not (math.isfinite(value) and value > 0):
         raise ConfigError(f"{flag} must be a finite number > 0, got {value}")
+
+
+def parse_value(text: str, where: str) -> Any:
+    """A command-line value (``--param``, ``--set``): an integer (``3``, ``012`` is 12), a float
+    (``0.5``, ``.5``, ``1e-3``, ``inf``), ``true``/``false``, ``null`` (or nothing), a list or
+    mapping (``[1, 2]``, ``{"min_steps": 0}``, ``{a: 1}``), else the text itself. Plain YAML would
+    read ``1e-3`` as a string, ``012`` as octal and ``yes`` as true."""
+    t = text.strip()
+    low = t.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low in ("", "null", "none", "~"):
+        return None
+    if re.fullmatch(r"[+-]?\d[\d_]*", t):
+        return int(t)
+    try:
+        return float(t)
+    except ValueError:
+        pass
+    if t[0] in "[{":
+        try:
+            return json.loads(t)
+        except json.JSONDecodeError:
+            pass
+        import yaml  # a flow collection with bare words: {a: 1}
+
+        try:
+            value = yaml.safe_load(t)
+        except yaml.YAMLError as e:
+            raise ConfigError(f"{where}: {t!r} is not a valid list or mapping "
+                              f"({' '.join(str(e).split())})") from None
+        if isinstance(value, (list, dict)):
+            return value
+    return t
+
+
+def key_values(items: list[str] | None, option: str) -> dict[str, Any]:
+    """``KEY=VALUE`` items of ``option`` -> {key: :func:`parse_value`}; one error for a malformed item."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{option} {item!r}: expected KEY=VALUE")
+        out[key.strip()] = parse_value(value, f"{option} {item!r}")
+    return out

@@ -10,20 +10,14 @@ import argparse
 import sys
 from pathlib import Path
 
-import yaml
 
-from skyscan.errors import ConfigError
 
 
 def _params(pairs: list[str] | None) -> dict:
-    """``KEY=VALUE`` pairs, each value read as YAML (``3``, ``0.5``, ``true``, ``[1, 2]``)."""
-    out = {}
-    for pair in pairs or []:
-        key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--param {pair!r}: expected KEY=VALUE")
-        out[key] = yaml.safe_load(value)
-    return out
+    """``--param KEY=VALUE`` pairs (values as :func:`~skyscan.bench.checks.parse_value` reads them)."""
+    from .checks import key_values
+
+    return key_values(pairs, "--param")
 
 
 def run_cmd(args: argparse.Namespace) -> int:

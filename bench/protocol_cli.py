@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-import yaml
 
-from .checks import at_least
+from .checks import at_least, parse_value
 from .protocol import ProtocolError, run
 from .segsweep import run_sweep
 
@@ -23,7 +22,7 @@ def parse_sets(items: list[str], methods: list[str]) -> dict[str, dict]:
         for m in ([target] if target else methods):
             if m not in out:
                 raise ProtocolError(f"--set {item!r}: method {m!r} is not among {', '.join(methods)}")
-            out[m][key] = yaml.safe_load(value)
+            out[m][key] = parse_value(value, f"--set {item!r}")
     return out
 
 

@@ -34,7 +34,7 @@ from skyscan.taxonomy import DRONE_ID
 from ..metrics.tracking import METRICS, SequenceScores, TrackingFrame, evaluate_sequence, summarize
 from ..methods.pipelines import RbnnVoxNet
 from ..methods.track_pipelines import TrackingPipeline
-from .checks import at_least, positive_finite
+from .checks import at_least, key_values, positive_finite
 from .progress import progress
 
 #: the track statuses scored (a tentative track is not yet a claim that a drone is there)
@@ -172,16 +172,7 @@ def format_table(result: dict) -> str:
 
 
 def _parse_params(items: list[str]) -> dict[str, Any]:
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ProtocolError(f"--param wants KEY=VALUE, got {item!r}")
-        k, v = item.split("=", 1)
-        try:
-            out[k] = json.loads(v)
-        except json.JSONDecodeError:
-            out[k] = v
-    return out
+    return key_values(items, "--param")
 
 
 def _create(name: str, detector: Path, params: dict[str, Any]):

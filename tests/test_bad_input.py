@@ -163,7 +163,11 @@ VALUE_CASES = [
     (["run", "rbnn-voxnet-kf"], ["--param", 'detector={"negatives_per_positive": -1}'],
      "negatives_per_positive must be a finite number >= 0"),
     (["run", "rbnn-voxnet-kf"], ["--param", "similarity_threshold=2"], "similarity_threshold must be a number in (0, 1], got 2"),
-    (["run", "rbnn-voxnet-corr"], ["--param", "accel_psd=nan"], "accel_psd must be a number in (0, inf), got 'nan'"),
+    (["run", "rbnn-voxnet-corr"], ["--param", "accel_psd=nan"], "accel_psd must be a number in (0, inf), got nan"),
+    # 1e-3 is a number (YAML had read it as the string '1e-3'): the error is the next parameter's
+    (["run", "rbnn-voxnet"], ["--param", "lr=1e-3", "--param", "epochs=0"], "epochs must be an integer >= 1, got 0"),
+    (["run", "rbnn-features"], ["--param", "min_size=[1,"], "--param 'min_size=[1,': '[1,' is not a valid list or mapping"),
+    (["run", "rbnn-features"], ["--param", "=3"], "--param '=3': expected KEY=VALUE"),
     (["run", "rbnn-features"], ["--sequences", "linear-00000", "nosuch"], "no test sequence 'nosuch' in the manifest"),
     (["run", "rbnn-features"], ["--sequences", "linear-00000", "linear-00000"],
      "test sequence 'linear-00000' given twice"),

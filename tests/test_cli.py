@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 
 from skyscan.bench.cli import main
 
@@ -54,3 +55,17 @@ def test_error_is_one_line_and_verbose_adds_traceback(tmp_path: Path):
 
 def test_methods_lists_without_error(capsys):
     assert main(["methods"]) == 0
+
+
+@pytest.mark.parametrize("text, value", [
+    ("3", 3), ("012", 12), ("-0", 0), ("1_000", 1000), ("0.5", 0.5), (".5", 0.5), ("1e-3", 0.001),
+    ("2E3", 2000.0), ("inf", float("inf")), ("true", True), ("False", False), ("", None), ("null", None),
+    ("yes", "yes"), ("on", "on"), ("abc", "abc"), (" 7 ", 7), ("[1e-3, 2]", [0.001, 2]),
+    ('{"min_steps": 0}', {"min_steps": 0}), ("{a: 1}", {"a": 1}), ("[cube, sphere]", ["cube", "sphere"]),
+])
+def test_a_command_line_value_reads_as_written(text, value):
+    """--param and --set values (YAML alone read 1e-3 as a string, 012 as 10, yes as true)."""
+    from skyscan.bench.checks import parse_value
+
+    got = parse_value(text, "--param")
+    assert got == value and type(got) is type(value)
