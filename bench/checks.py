@@ -46,8 +46,10 @@ def parse_value(text: str, where: str) -> Any:
             pass
         import yaml  # a flow collection with bare words: {a: 1}
 
+        from skyscan.config import parse_yaml
+
         try:
-            value = yaml.safe_load(t)
+            value = parse_yaml(t)
         except yaml.YAMLError as e:
             raise ConfigError(f"{where}: {t!r} is not a valid list or mapping "
                               f"({' '.join(str(e).split())})") from None

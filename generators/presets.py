@@ -12,9 +12,7 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import yaml
-
-from skyscan.config import from_dict, merge, read_yaml
+from skyscan.config import from_dict, merge, parse_yaml, read_yaml
 from skyscan.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -31,7 +29,7 @@ def _preset_doc(name: str) -> dict:
     if not path.is_file():
         raise ConfigError(f"unknown preset {name!r}; presets: {', '.join(preset_names())} "
                           "(or give a path to a YAML file)")
-    return yaml.safe_load(path.read_text()) or {}
+    return parse_yaml(path.read_text()) or {}
 
 
 def _resolve_groups(doc: dict, source: str) -> GeneratorConfig:

@@ -79,3 +79,16 @@ def test_bad_yaml_and_missing_file(tmp_path: Path):
 
 def test_merge_is_deep():
     assert merge({"a": {"b": 1, "c": 2}, "d": 1}, {"a": {"c": 3}}) == {"a": {"b": 1, "c": 3}, "d": 1}
+
+
+def test_exponent_floats_read_as_numbers(tmp_path: Path):
+    """PyYAML follows YAML 1.1, whose floats need a dot: ``2e-3`` was the string '2e-3', and a
+    config saying ``attenuation_per_m: 2e-3`` was refused as 'must be a number'."""
+    from skyscan.config import parse_yaml
+    from skyscan.generators.presets import resolve
+
+    assert parse_yaml("[2e-3, 1E3, -1.5e-2, +3e0, .5e1, 1.0e-05, 1_0e1, 012, 1e, e3, '1e-3']") == \
+        [0.002, 1000.0, -0.015, 3.0, 5.0, 1e-05, 100.0, 10, "1e", "e3", "1e-3"]
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("preset: tiny\nsensor: {noise: {attenuation_per_m: 2e-3}}\n")
+    assert resolve(cfg)[0].groups[0].sensor.noise.attenuation_per_m == 0.002
