@@ -34,3 +34,26 @@ def test_foreign_files_are_one_line(tmp_path: Path, capsys):
     assert main(["import", "ros2", str(tmp_path), "--topic", "/p", "--out", str(tmp_path / "r")]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "not a libpcap capture" in err[0] and "not a rosbag2 folder" in err[1]
+
+
+def test_a_bad_calibration_is_one_line_and_writes_nothing(tmp_path: Path, capsys):
+    """velodyne_decoder's RuntimeError (yaml-cpp's parse errors, a missing key, a missing file)
+    was a traceback."""
+    from skyscan.bench.interop import velodyne
+
+    pcap = tmp_path / "c.pcap"  # a libpcap file: the calibration is read before any packet
+    velodyne.write_pcap(pcap, iter(()))
+    cases = {"flow.yaml": ("lasers: [\n", "not a velodyne_pointcloud calibration (yaml-cpp: error at line 2"),
+             "keys.yaml": ("lasers:\n  - {laser_id: 0}\n",
+                           "not a velodyne_pointcloud calibration (invalid node; first invalid key: \"num_lasers\")"),
+             "gone.yaml": (None, "no such file")}
+    for name, (text, fragment) in cases.items():
+        if text is not None:
+            (tmp_path / name).write_text(text)
+        out = tmp_path / f"out-{name}"
+        assert main(["import", "velodyne", str(pcap), "--model", "vlp16", "--calibration",
+                     str(tmp_path / name), "--out", str(out)]) == 1
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(
+            f"skyscan import: error: --calibration {tmp_path / name}: {fragment}"), err
+        assert not out.exists()

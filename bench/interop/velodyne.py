@@ -135,7 +135,13 @@ def _config(model: str, calibration: Path | None):
     name, bundled = MODELS[model]
     cfg = vd.Config(model=getattr(vd.Model, name))
     if calibration is not None:
-        cfg.calibration = vd.Calibration.read(str(calibration))
+        if not Path(calibration).is_file():
+            raise ConfigError(f"--calibration {calibration}: no such file")
+        try:
+            cfg.calibration = vd.Calibration.read(str(calibration))
+        except RuntimeError as e:  # yaml-cpp's or the decoder's own complaint
+            raise ConfigError(f"--calibration {calibration}: not a velodyne_pointcloud calibration "
+                              f"({e})") from None
     elif bundled is not None:
         cfg.calibration = vd.get_bundled_calibration(bundled)
     return cfg
