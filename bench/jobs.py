@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from skyscan.config import to_dict
+from skyscan.errors import FormatError
 from skyscan.format import MANIFEST_NAME, Dataset, load_manifest
 from skyscan.format.atomic import write_text
 from skyscan.registry import methods as registry
@@ -75,7 +76,11 @@ def prepare_dataset(data_dir: Path, preset: str, version: str, seed: int, execut
         m = load_manifest(out)
         if m.config != to_dict(cfg) or m.seed != seed:
             raise SuiteError(f"{out}: holds another config of {preset} (seed {m.seed}); move it away")
-        Dataset(out).verify_checksums()  # never reuse damaged data
+        try:
+            Dataset(out).verify_checksums()  # never reuse damaged data
+        except FormatError as e:
+            raise SuiteError(f"{e}; the bench does not reuse damaged data: delete {out} and rerun, "
+                             "and it is generated again") from None
         log(f"reuse   {out}")
         return out
     mode = "resume" if out.exists() and any(out.iterdir()) else "new"

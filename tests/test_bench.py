@@ -235,6 +235,22 @@ def test_a_damaged_record_is_one_error_and_the_bench_redoes_its_job(tmp_path: Pa
         run()
 
 
+def test_a_damaged_dataset_is_not_reused_and_the_error_says_what_to_do(tmp_path: Path):
+    suite = write_suite(tmp_path / "suite", shuffles=1)
+    data = tmp_path / "data"
+    run = lambda out: run_suite(load_suite(suite, allow_unfrozen=True), out, only=["grid-gauss"],  # noqa: E731
+                                workers=1, data_dir=data, tasks=["main"], log=lambda s: None)
+    run(tmp_path / "a")
+    (ds,) = data.iterdir()
+    victim = sorted((ds / "sequences").iterdir())[0]
+    raw = bytearray(victim.read_bytes())
+    raw[len(raw) // 2] ^= 1
+    victim.write_bytes(bytes(raw))
+    with pytest.raises(SuiteError, match=rf"{victim.name}: sha256 .* does not match the manifest's .*; the bench "
+                                         rf"does not reuse damaged data: delete {ds} and rerun"):
+        run(tmp_path / "b")
+
+
 def test_results_folder_of_another_suite_is_refused(tmp_path: Path, data_dir: Path):
     suite = write_suite(tmp_path / "suite")
     out = tmp_path / "results"
