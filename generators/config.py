@@ -356,7 +356,13 @@ register_checks(NoiseConfig, range_sigma_m=at_least(0), per_laser_bias_sigma_m=a
                 detect_reflectivity=between(1e-6, 1.0), detect_range_m=positive,
                 detect_sharpness=positive, base_dropout=probability, attenuation_per_m=at_least(0),
                 intensity_sigma=at_least(0))
-register_checks(SensorConfig, _range_limits, rotation_hz=positive,
+def _spin_rate(v: float) -> str | None:
+    # a sweep holds rotation period x firing rate steps: 1e-6 Hz asked NumPy for 153 GiB
+    return None if 1.0 <= v <= 50.0 else ("must be in [1, 50] Hz (spinning LiDARs turn at 5-20 Hz, and "
+                                           "a sweep's firing steps grow as the rate falls)")
+
+
+register_checks(SensorConfig, _range_limits, rotation_hz=_spin_rate,
                 min_range_m=optional(at_least(0)), max_range_m=optional(positive))
 register_checks(SceneConfig, _fits_the_field, field_size_m=positive, sensor_clearance_m=at_least(0),
                 trees=_count, primitives=_count, drones=_count,

@@ -83,7 +83,7 @@ def _coerce(tp: Any, value: Any, key: str, source: str) -> Any:
             raise ConfigError(f"{source}: {key} must be a number, got {value!r}")
         if not math.isfinite(value):
             raise ConfigError(f"{source}: {key} must be a finite number, got {value!r}")
-        return float(value)
+        return float(value) + 0.0  # -0.0 is 0.0 (NumPy refuses a scale of -0.0: "scale < 0")
     if tp is str:
         if not isinstance(value, str):
             raise ConfigError(f"{source}: {key} must be a string, got {value!r}")

@@ -22,7 +22,9 @@ from conftest import write_dataset
 YAML_CASES = [
     ("drones backwards", "scene: {drones: [3, 1]}", "scene.drones must be a [min, max] range with min <= max, got [3, 1]"),
     ("negative drones", "scene: {drones: [-2, -1]}", "scene.drones (a [min, max] range) must be >= 0 at both ends"),
-    ("rotation 0", "sensor: {rotation_hz: 0}", "sensor.rotation_hz must be > 0, got 0"),
+    ("rotation 0", "sensor: {rotation_hz: 0}", "sensor.rotation_hz must be in [1, 50] Hz (spinning LiDARs"),
+    ("rotation slow", "sensor: {rotation_hz: 1e-6}", "sensor.rotation_hz must be in [1, 50] Hz"),
+    ("rotation fast", "sensor: {rotation_hz: 400}", "sensor.rotation_hz must be in [1, 50] Hz"),
     ("negative sigma", "sensor: {noise: {range_sigma_m: -0.1}}", "sensor.noise.range_sigma_m must be >= 0, got -0.1"),
     ("negative tree", "scene: {tree_height_m: [-4.0, 12.0]}", "scene.tree_height_m (a [min, max] range) must be > 0"),
     ("inf", "sensor: {rotation_hz: .inf}", "sensor.rotation_hz must be a finite number, got inf"),

@@ -92,3 +92,21 @@ def test_exponent_floats_read_as_numbers(tmp_path: Path):
     cfg = tmp_path / "c.yaml"
     cfg.write_text("preset: tiny\nsensor: {noise: {attenuation_per_m: 2e-3}}\n")
     assert resolve(cfg)[0].groups[0].sensor.noise.attenuation_per_m == 0.002
+
+
+def test_negative_zero_is_zero(tmp_path: Path):
+    """A -0.0 passed the >= 0 checks, then NumPy refused it as a scale ('scale < 0') mid-generation."""
+    import math
+
+    import numpy as np
+
+    from skyscan.generators.presets import resolve
+    from skyscan.generators.sequence import generate_frames
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("preset: tiny\nsensor: {noise: {per_laser_bias_sigma_m: -0.0, range_sigma_m: -0.0}}\n")
+    noise = resolve(cfg)[0].groups[0].sensor.noise
+    assert math.copysign(1.0, noise.per_laser_bias_sigma_m) == 1.0 == math.copysign(1.0, noise.range_sigma_m)
+    group = resolve(cfg)[0].groups[0]
+    (frame,) = list(generate_frames(group, np.random.SeedSequence(0)))[:1]
+    assert len(frame.points) > 0
