@@ -25,6 +25,7 @@ from skyscan.config import config_sha256, dump_yaml, to_dict
 from skyscan.errors import ConfigError, DatasetExistsError, LayoutError, OutputError, SkyscanError
 from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecord, SequenceWriter, \
     exclusive, load_manifest
+from skyscan.format.dataset_writer import discard_unstarted
 from skyscan.frame import SequenceInfo
 from skyscan.version import FORMAT_VERSION, __version__
 
@@ -183,6 +184,7 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
     """
     if workers is not None and workers < 1:
         raise ConfigError(f"workers must be >= 1 (or None for one per core), got {workers}")
+    created = not Path(out).exists()
     with exclusive(Path(out)):  # one writer at a time, whatever the modes
         if mode == "resume" and (Path(out) / MANIFEST_NAME).is_file():
             done = load_manifest(Path(out))  # already complete: resuming is a no-op for the same config
@@ -191,8 +193,13 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
             if on_progress:
                 on_progress(len(done.sequences), len(done.sequences))
             return done
-        return _write_dataset(cfg, Path(out), preset, mode, workers, executor, on_progress,
-                              dump_yaml(cfg), config_sha256(cfg))
+        try:
+            return _write_dataset(cfg, Path(out), preset, mode, workers, executor, on_progress,
+                                  dump_yaml(cfg), config_sha256(cfg))
+        except Exception:
+            if mode == "new":  # failed before any sequence was finished: leave no folder behind
+                discard_unstarted(Path(out), remove_root=created)
+            raise
 
 
 def _write_dataset(cfg: GeneratorConfig, out: Path, preset: str, mode: str, workers: int | None,

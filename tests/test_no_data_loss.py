@@ -140,6 +140,39 @@ def test_a_damaged_journal_line_is_one_error_saying_what_to_do(tmp_path: Path):
     assert set(DatasetWriter(root, "0" * 64, mode="resume").completed) == {"seq001", "seq002"}
 
 
+def test_a_run_that_fails_before_any_sequence_leaves_no_folder(tmp_path: Path, capsys, monkeypatch):
+    """A config the layout cannot place fails at its first sequence: nothing to resume, so nothing
+    is left (before, an empty journalled folder that a rerun refused). A run that had finished
+    sequences keeps them for --resume."""
+    import skyscan.generators.dataset as gd
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("preset: tiny\nscene: {leaf_size_m: 1000000.0}\n")
+    out = tmp_path / "out"
+    argv = ["generate", str(cfg), "--out", str(out), "--no-progress", "--workers", "1"]
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "does not fit in a 50 m field" in err[0], err
+    assert not out.exists()
+    (tmp_path / "mine").mkdir()  # a folder the user made stays, empty
+    assert main([*argv[:3], str(tmp_path / "mine"), *argv[4:]]) == 1
+    assert list((tmp_path / "mine").iterdir()) == []
+
+    real, calls = gd.write_job, []
+
+    def second_fails(job):
+        calls.append(job.sequence_id)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        return real(job)
+
+    monkeypatch.setattr(gd, "write_job", second_fails)
+    assert main(["generate", "tiny", "--out", str(out), "--no-progress", "--workers", "1"]) == 1
+    assert sorted(p.name for p in (out / "sequences").iterdir()) == [f"{calls[0]}.mcap"]
+    monkeypatch.setattr(gd, "write_job", real)
+    assert main(["generate", "tiny", "--out", str(out), "--no-progress", "--workers", "1", "--resume"]) == 0
+
+
 def test_a_sequence_is_written_under_a_temporary_name_and_renamed(tmp_path: Path):
     """While a sequence is written, and after a crash, the file at its path is the old one."""
     path = tmp_path / "seq.mcap"

@@ -19,7 +19,7 @@ import json
 import os
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Literal
 
@@ -58,6 +58,22 @@ def exclusive(root: Path) -> Iterator[None]:
         yield
     finally:
         os.close(fd)  # releases the lock
+
+
+def discard_unstarted(root: Path, remove_root: bool) -> None:
+    """After a new run failed before it finished any sequence (a config the layout cannot place,
+    say): remove its journal and its empty folders, so that the same command can simply be run
+    again. A run that finished some sequences is left for ``--resume``; nothing else is touched."""
+    journal = Path(root) / JOURNAL_NAME
+    try:
+        if journal.is_file() and len(journal.read_text(errors="replace").splitlines()) > 1:
+            return
+        journal.unlink(missing_ok=True)
+    except OSError:
+        return
+    for d in (Path(root) / SEQUENCES_DIR, *([Path(root)] if remove_root else [])):
+        with suppress(OSError):  # not empty: keep it
+            d.rmdir()
 
 
 #: What to do about a damaged journal line (only a torn last line is dropped on its own: a line
