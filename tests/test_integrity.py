@@ -281,3 +281,22 @@ def test_the_fast_crc_is_zlibs():
     rng = np.random.default_rng(0)
     a, b = rng.bytes(100_003), rng.bytes(17)
     assert crc32(a) == zlib.crc32(a) and crc32(b, crc32(a)) == zlib.crc32(a + b) and crc32(b"") == 0
+
+
+def test_the_bit_flip_sweep_finds_no_flip_that_reads_as_other_data(dataset: Path, tmp_path: Path, capsys):
+    """`python -m skyscan.bench.bitflips` (the README's integrity figures), small: every flip of a
+    sequence file fails reading or validate; every flip of a predictions file fails or reads the same."""
+    from skyscan.bench import bitflips
+    from skyscan.format.predictions import PredictionsInfo, PredictionsWriter
+
+    from test_predictions import _result
+
+    seq = dataset / "sequences" / "seq000.mcap"
+    assert bitflips.main(["sequence", str(dataset), str(seq), "--flips", "60", "--seed", "3"]) == 0
+    preds = tmp_path / "p.mcap"
+    with PredictionsWriter(preds, PredictionsInfo("seq", "m")) as w:
+        w.write(_result(100, 300, 0))
+    assert bitflips.main(["predictions", str(preds), "--flips", "200", "--seed", "3"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith(f"60 single-bit flips of {seq} (") and out[0].endswith(" and 0 valid"), out
+    assert out[1].endswith(" and 0 other data"), out

@@ -144,6 +144,12 @@ def test_a_flipped_byte_is_an_error_never_other_predictions(tmp_path: Path):
     flipped.write_bytes(data[:start] + b"\0\0\0\0" + data[start + 4:])
     with pytest.raises(FormatError, match=r"flipped.mcap: unreadable predictions \(ZstdError: "):
         read_predictions(flipped)
+    # the metadata record (the method's name) lies outside the chunks, and the mcap package's
+    # writer records no CRC of the data section: the record carries its own sha256
+    at = data.index(b"\x01\x00\x00\x00m") + 4  # the method's name, "m"
+    flipped.write_bytes(data[:at] + b"n" + data[at + 1:])
+    with pytest.raises(FormatError, match=r"flipped.mcap: the 'skyscan.predictions' metadata record does not match its sha256"):
+        read_predictions(flipped)
     # the chunk's uncompressed size (outside every CRC), which the mcap package sizes its buffer by
     size_at = chunk.chunk_start_offset + 9 + 8 + 8
     assert struct.unpack_from("<Q", data, size_at)[0] == chunk.uncompressed_size

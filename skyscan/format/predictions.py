@@ -18,6 +18,7 @@ under a temporary name and renamed when complete.
 from __future__ import annotations
 
 import base64
+import hashlib
 import json
 import struct
 from dataclasses import asdict, dataclass
@@ -44,6 +45,7 @@ from ..errors import FormatError
 from ..results import DETECTION_FIELDS, Detections, FrameResult, TrackState
 from ..version import FORMAT_VERSION, __version__
 from .atomic import commit, temp_path
+from .lean import ChunkError, CrcError, read_summary
 from .manifest import check_format_version
 from .reader import check_container
 from .topics import SENSOR_FRAME, WORLD_FRAME, file_descriptor_set
@@ -230,10 +232,17 @@ class PredictionsWriter:
             return
         meta = {k: str(v) for k, v in asdict(self.info).items()}
         meta["frames"] = str(self.frames)
-        self._mcap.add_metadata(METADATA_NAME, meta)
+        self._mcap.add_metadata(METADATA_NAME, meta | {"sha256": _metadata_digest(meta)})
         self._mcap.finish()
         self._file.close()
         commit(self._tmp, self.path)
+
+
+def _metadata_digest(meta: dict[str, str]) -> str:
+    """sha256 of the metadata record's other fields: the mcap package's writer records no CRC of
+    the data section, and the record lies outside every chunk."""
+    return hashlib.sha256(json.dumps({k: v for k, v in meta.items() if k != "sha256"},
+                                     sort_keys=True).encode()).hexdigest()
 
 
 def read_predictions(path: Path) -> tuple[PredictionsInfo, list[FrameResult]]:
@@ -248,10 +257,15 @@ def read_predictions(path: Path) -> tuple[PredictionsInfo, list[FrameResult]]:
     check_container(path)
     try:
         with open(path, "rb") as f:
+            read_summary(f)  # its CRC: the mcap package checks only the chunks'
+            f.seek(0)
             reader = make_reader(f, validate_crcs=True)  # a flipped byte is an error, not a score
             meta = next((m.metadata for m in reader.iter_metadata() if m.name == METADATA_NAME), None)
             if meta is None:
                 raise FormatError(f"{path}: no '{METADATA_NAME}' metadata record; not a predictions file")
+            if "sha256" in meta and _metadata_digest(meta) != meta["sha256"]:  # older files have none
+                raise FormatError(f"{path}: the '{METADATA_NAME}' metadata record does not match its "
+                                  "sha256; the file is damaged")
             check_format_version(meta.get("format_version", "?"), str(path))
             info = PredictionsInfo(sequence_id=meta["sequence_id"], method=meta["method"],
                                    format_version=meta["format_version"],
@@ -267,7 +281,9 @@ def read_predictions(path: Path) -> tuple[PredictionsInfo, list[FrameResult]]:
                     tracks[t] = tr
     except FormatError:
         raise
-    except (McapError, ValueError, KeyError, TypeError, struct.error, ZstdError, DecodeError) as e:
+    except CrcError as e:
+        raise FormatError(f"{path}: {e}") from None
+    except (McapError, ChunkError, ValueError, KeyError, TypeError, struct.error, ZstdError, DecodeError) as e:
         raise FormatError(f"{path}: unreadable predictions ({type(e).__name__}: {e})") from None
     except (OverflowError, MemoryError, OSError) as e:  # the mcap package trusts the file's sizes
         raise FormatError(f"{path}: unreadable predictions ({type(e).__name__}: {e or 'out of memory'}; "
