@@ -191,10 +191,10 @@ def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
     at_least("--seed", args.seed, 0)
     if args.json is not None and not Path(args.json).parent.is_dir():
         raise ProtocolError(f"--json {args.json}: no folder {Path(args.json).parent}")
-    if not args.detector.is_file():
-        if args.train is None:
-            raise ProtocolError(f"detector checkpoint {args.detector} not found (train one with --train "
-                                "DATASET)")
+    if not args.detector.is_file() and args.train is None:
+        raise ProtocolError(f"detector checkpoint {args.detector} not found (train one with --train "
+                            "DATASET)")
+    if args.train is not None:  # a mistyped --train fails even where the checkpoint exists
         Dataset(args.train)
     twice = sorted(m for m, n in Counter(args.methods).items() if n > 1)
     if twice:
@@ -214,6 +214,9 @@ def run_track(args: argparse.Namespace) -> int:
     if not args.detector.is_file():
         print(f"track: training the detector on {args.train} -> {args.detector} ...", file=sys.stderr)
         train_detector(args.train, args.detector, seed=args.seed)
+    elif args.train is not None:
+        print(f"track: {args.detector} exists, so it is used and --train {args.train} is not (delete "
+              "it to train again)", file=sys.stderr)
     res = run_protocol(args.datasets, args.methods, args.detector, params, args.threshold_m,
                        args.min_points)
     if res["skipped_single_frame"]:

@@ -117,3 +117,12 @@ def test_track_refuses_a_dataset_or_a_method_given_twice_before_training(dataset
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "rbnn-voxnet-kf given twice" in err[0]
     assert calls == []
+
+
+def test_a_mistyped_train_fails_even_where_the_checkpoint_exists(dataset, tmp_path, capsys):
+    """With the checkpoint there, --train is not used; a mistyped one was silently ignored."""
+    ckpt = tmp_path / "d.pt"
+    ckpt.write_bytes(b"")
+    assert main(["track", str(dataset), "--detector", str(ckpt), "--train", str(tmp_path / "nosuch")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{tmp_path / 'nosuch'}: no such dataset folder" in err[0], err
