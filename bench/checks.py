@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from pathlib import Path
 from typing import Any
 
 from skyscan.errors import ConfigError
@@ -67,3 +68,18 @@ def key_values(items: list[str] | None, option: str) -> dict[str, Any]:
             raise ConfigError(f"{option} {item!r}: expected KEY=VALUE")
         out[key.strip()] = parse_value(value, f"{option} {item!r}")
     return out
+
+
+def output_file(option: str, path: Path | None, parent_must_exist: bool = True) -> None:
+    """:class:`ConfigError` now, not after minutes of work, for an output file that cannot be
+    written: a folder, a path under a file, or (``parent_must_exist``) one under a missing folder."""
+    if path is None:
+        return
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{option} {path}: is a folder; give the file to write")
+    ancestor = next((p for p in path.parents if p.exists()), None)  # the nearest that exists
+    if ancestor is not None and not ancestor.is_dir():
+        raise ConfigError(f"{option} {path}: {ancestor} is a file, not a folder")
+    if parent_must_exist and not path.parent.is_dir():
+        raise ConfigError(f"{option} {path}: no folder {path.parent}")

@@ -37,7 +37,7 @@ import numpy as np
 from skyscan.errors import ConfigError, NotAvailableError
 from skyscan.format.atomic import write_text
 
-from .checks import at_least
+from .checks import at_least, output_file
 
 
 def _times(fn, repeat: int) -> list[float]:
@@ -517,8 +517,7 @@ def run_perf(args: argparse.Namespace) -> int:
     _check_options(args)
     repeat = args.repeat or 3
     workers = args.workers or 2
-    if args.json is not None and not Path(args.json).parent.is_dir():  # before minutes of benchmark
-        raise ConfigError(f"perf {args.what}: --json {args.json}: no folder {Path(args.json).parent}")
+    output_file(f"perf {args.what}: --json", args.json)  # before minutes of benchmark
     if args.what == "generate":
         res = perf_generate(scans=args.scans or 300, repeat=repeat, preset=args.preset or "paper",
                             subrays=args.subrays or 0)

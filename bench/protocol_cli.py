@@ -6,7 +6,7 @@ import argparse
 import sys
 
 
-from .checks import at_least, parse_value
+from .checks import at_least, output_file, parse_value
 from .protocol import ProtocolError, run
 from .segsweep import run_sweep
 
@@ -46,6 +46,7 @@ def run_protocol_cli(args: argparse.Namespace) -> int:
     for flag, value, least in (("--shuffles", args.shuffles, 1), ("--repeats", args.repeats, 1),
                                ("--bootstrap", args.bootstrap, 0), ("--seed", args.seed, 0)):
         at_least(flag, value, least)
+    output_file("--out", args.out, parent_must_exist=False)  # its folders are made, at the end
     names = [m for m in args.methods.split(",") if m]
     if args.which == "segmentation":
         kw = {}

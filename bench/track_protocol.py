@@ -34,7 +34,7 @@ from skyscan.taxonomy import DRONE_ID
 from ..metrics.tracking import METRICS, SequenceScores, TrackingFrame, evaluate_sequence, summarize
 from ..methods.pipelines import RbnnVoxNet
 from ..methods.track_pipelines import TrackingPipeline
-from .checks import at_least, key_values, positive_finite
+from .checks import at_least, key_values, output_file, positive_finite
 from .progress import progress
 
 #: the track statuses scored (a tentative track is not yet a claim that a drone is there)
@@ -189,8 +189,7 @@ def check_inputs(args: argparse.Namespace, params: dict[str, Any]) -> None:
     positive_finite("--threshold-m", args.threshold_m)
     at_least("--min-points", args.min_points, 0)
     at_least("--seed", args.seed, 0)
-    if args.json is not None and not Path(args.json).parent.is_dir():
-        raise ProtocolError(f"--json {args.json}: no folder {Path(args.json).parent}")
+    output_file("--json", args.json)
     if not args.detector.is_file() and args.train is None:
         raise ProtocolError(f"detector checkpoint {args.detector} not found (train one with --train "
                             "DATASET)")

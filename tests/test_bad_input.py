@@ -356,3 +356,36 @@ def test_numbers_out_of_range_are_one_line_before_any_work(tiny_dataset, tmp_pat
     line = _one_line(capsys)
     assert line.startswith(f"skyscan {argv[0]}: error: ") and fragment in line, line
     assert not out.exists()
+
+
+@pytest.mark.parametrize("where", ["folder", "under a file"])
+@pytest.mark.parametrize("argv, option", [
+    (["protocol", "segmentation", "--dataset", "DS", "--out", "OUT"], "--out"),
+    (["protocol", "paper", "--dataset", "DS", "--out", "OUT"], "--out"),
+    (["track", "DS", "--detector", "CKPT", "--json", "OUT"], "--json"),
+    (["perf", "io", "--dataset", "DS", "--json", "OUT"], "perf io: --json"),
+])
+def test_an_output_file_that_cannot_be_written_is_refused_before_the_work(dataset, tmp_path, capsys,
+                                                                          monkeypatch, argv, option, where):
+    """Found by a sweep of output arguments: a --out or --json naming a folder, or a path under a
+    file, failed only when the result was written, after the whole protocol had run."""
+    import skyscan.bench.perf as perf
+    import skyscan.bench.protocol_cli as pc
+    import skyscan.bench.track_protocol as tp
+
+    def no_work(*a, **k):
+        raise AssertionError("the work started")
+
+    for mod, name in ((pc, "run_sweep"), (pc, "run"), (tp, "run_protocol"), (perf, "perf_io")):
+        if hasattr(mod, name):
+            monkeypatch.setattr(mod, name, no_work)
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "adir").mkdir()
+    ckpt = tmp_path / "d.pt"
+    ckpt.write_bytes(b"")
+    out = tmp_path / "adir" if where == "folder" else tmp_path / "afile" / "r.json"
+    subs = {"DS": str(dataset), "OUT": str(out), "CKPT": str(ckpt)}
+    assert main([subs.get(a, a) for a in argv]) == 1
+    line = _one_line(capsys)
+    want = "is a folder; give the file to write" if where == "folder" else f"{tmp_path / 'afile'} is a file, not a folder"
+    assert f"{option} {out}: {want}" in line, line
