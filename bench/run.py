@@ -197,6 +197,9 @@ def check_result(result: Any, frame: Frame, where: str) -> FrameResult:
 def check_run_folder(out: Path) -> None:
     """Refuse an ``out`` that is not a run folder (a file, or a folder holding anything else)."""
     if not out.exists():
+        ancestor = next((p for p in out.parents if p.exists()), None)  # checked before the fit
+        if ancestor is not None and not ancestor.is_dir():
+            raise RunExistsError(f"{out}: {ancestor} is a file, not a folder")
         return
     if not out.is_dir():
         raise RunExistsError(f"{out}: is a file, not a run folder")

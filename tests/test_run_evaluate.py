@@ -15,7 +15,7 @@ import yaml
 from skyscan.bench.cli import main
 from skyscan.bench.evaluate import DEFAULT_PROTOCOL, EvaluationError, evaluate_run
 from skyscan.bench.records import EvalInputs, SequenceTruth
-from skyscan.bench.run import RunError, RunSpec, run_method
+from skyscan.bench.run import RunError, RunExistsError, RunSpec, run_method
 from skyscan.bench.sections import NotApplicable, detection_section, tracking_section
 from skyscan.format import Dataset
 from skyscan.format.predictions import read_predictions
@@ -169,6 +169,16 @@ def test_a_fit_is_cached_and_a_damaged_cache_is_fitted_again(tiny_dataset: Path,
     assert preds[0] == preds[1] == preds[2] and preds[0]
     run_method(spec(tmp_path / "r3"))  # rewritten whole: it loads again
     assert yaml.safe_load((tmp_path / "r3" / "run.yaml").read_text())["train"]["fit_cached"] is True
+
+
+def test_a_run_folder_under_a_file_is_refused_before_the_fit(tiny_dataset: Path, tmp_path: Path, monkeypatch):
+    """It failed when the predictions folder was made, after the fit (minutes for VoxNet)."""
+    from skyscan.methods.pipelines import RbnnFeatures
+
+    monkeypatch.setattr(RbnnFeatures, "fit", lambda self, frames: pytest.fail("the fit started"))
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(RunExistsError, match=r"afile/run: .*afile is a file, not a folder"):
+        run_method(RunSpec("rbnn-features", tiny_dataset, tmp_path / "afile" / "run"))
 
 
 def test_evaluate_refuses_another_dataset(tiny_dataset: Path, dataset: Path, tmp_path: Path, test_methods):
