@@ -12,6 +12,18 @@ from scipy.sparse.csgraph import connected_components
 _HALF_OFFSETS = np.array([o for o in itertools.product((-1, 0, 1), repeat=3) if o > (0, 0, 0)])
 
 
+def _compressed(cells: np.ndarray) -> np.ndarray:
+    """Each axis' cell indices renumbered 1, 2, ... over the occupied values and their neighbours,
+    so that a stray point a million metres out does not make the grid's index overflow. Cells that
+    touched still touch (``v + 1`` is the next value after ``v``), and no others do."""
+    out = np.empty_like(cells)
+    for ax in range(3):
+        v = cells[:, ax]
+        axis = np.unique(np.concatenate([v - 1, v, v + 1]))
+        out[:, ax] = np.searchsorted(axis, v)  # >= 1: v - 1 lies below every v
+    return out
+
+
 def grid_segment(xyz: np.ndarray, cell_m: float, min_points: int) -> np.ndarray:
     """Cluster id per point.
 
@@ -32,9 +44,10 @@ def grid_segment(xyz: np.ndarray, cell_m: float, min_points: int) -> np.ndarray:
     labels = np.full(n, -1, dtype=np.int32)
     if n == 0:
         return labels
-    cells = np.floor(np.asarray(xyz, np.float64) / cell_m).astype(np.int64)
-    cells -= cells.min(axis=0) - 1  # >= 1, so every neighbour offset stays >= 0
+    cells = _compressed(np.floor(np.asarray(xyz, np.float64) / cell_m).astype(np.int64))
     dims = cells.max(axis=0) + 2
+    if float(dims.prod()) >= 2.0 ** 62:
+        raise ValueError(f"grid_segment: {n} points span too many distinct cells to index")
     keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
     uniq, cell_of_point = np.unique(keys, return_inverse=True)
     ucells = np.stack(np.unravel_index(uniq, tuple(dims)), axis=1)
