@@ -16,6 +16,7 @@ import os
 import socket
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from typing import Any, Protocol
 
@@ -163,12 +164,15 @@ def make_executor(kind: str = "local", address: str | None = None,
 
 
 def run_jobs(executor: Executor | None, fn: Callable, jobs: Iterable[Any], workers: int | None,
-             on_done: Callable[[Any, Any], None], in_flight_per_worker: int = 2) -> None:
+             on_done: Callable[[Any, Any], None], in_flight_per_worker: int = 2,
+             name: Callable[[Any], str] = str) -> None:
     """Run ``fn(job)`` for every job; call ``on_done(job, result)`` in this process as each ends.
 
     At most ``in_flight_per_worker * workers`` jobs are submitted at a time, so an interrupt loses
     little. With one worker (or no executor) the jobs run here, in order. An exception from ``fn``
-    propagates (jobs that must not stop the batch catch their own).
+    propagates (jobs that must not stop the batch catch their own). A worker process that dies
+    (the system's out-of-memory killer, a crash in native code) is one :class:`ExecutorError`
+    naming the jobs then in flight (``name(job)``), one of which it was running.
     """
     jobs = list(jobs)
     workers = workers or os.cpu_count() or 1
@@ -179,15 +183,24 @@ def run_jobs(executor: Executor | None, fn: Callable, jobs: Iterable[Any], worke
     with executor.pool(workers) as pool:
         queue = iter(jobs)
         pending: dict[Future, Any] = {}
-        for job in queue:
-            pending[pool.submit(fn, job)] = job
-            if len(pending) >= in_flight_per_worker * workers:
-                break
-        while pending:
-            finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-            for f in finished:
-                job = pending.pop(f)
-                on_done(job, f.result())
-                nxt = next(queue, None)
-                if nxt is not None:
-                    pending[pool.submit(fn, nxt)] = nxt
+        ended: list[Any] = []  # a job whose result was being taken when the pool broke
+        try:
+            for job in queue:
+                pending[pool.submit(fn, job)] = job
+                if len(pending) >= in_flight_per_worker * workers:
+                    break
+            while pending:
+                finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for f in finished:
+                    job = pending.pop(f)
+                    ended = [job]
+                    result = f.result()
+                    ended = []
+                    on_done(job, result)
+                    nxt = next(queue, None)
+                    if nxt is not None:
+                        pending[pool.submit(fn, nxt)] = nxt
+        except BrokenProcessPool:  # every job in flight fails with the pool (submit too): name them
+            running = ", ".join(name(j) for j in [*ended, *pending.values()])
+            raise ExecutorError(f"a worker process died (killed by the system, out of memory?) while "
+                                f"these ran: {running}; the pool went with it") from None

@@ -38,7 +38,7 @@ from skyscan.registry import methods as registry
 from ..generators.dataset import generate_dataset
 from ..generators.presets import resolve
 from .evaluate import evaluate_run
-from .executors import Executor, run_jobs
+from .executors import Executor, ExecutorError, run_jobs
 from .plain import plain, read_json
 from .run import RunSpec, clear_run, run_method
 from .suites import LoadedSuite, SplitSpec, Suite, SuiteError, TaskSpec
@@ -270,5 +270,10 @@ def _run_suite(loaded: LoadedSuite, suite: Suite, out: Path, only: list[str] | N
         log(f"[{len(statuses)}/{len(jobs)}] {job.task} {job.method} {job.run}: {note} "
             f"in {status['seconds']:.1f} s")
 
-    run_jobs(executor, execute_job, todo, workers, on_done, in_flight_per_worker=1)
+    try:
+        run_jobs(executor, execute_job, todo, workers, on_done, in_flight_per_worker=1,
+                 name=lambda j: f"{j.task} {j.method} {j.run}")
+    except ExecutorError as e:
+        raise SuiteError(f"{e}; the jobs finished so far are kept: rerun the same command to do the "
+                         "rest") from None
     return [plain(statuses[j.spec.out]) for j in jobs]

@@ -14,6 +14,7 @@ import dataclasses
 import os
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -245,23 +246,28 @@ def _write_dataset(cfg: GeneratorConfig, out: Path, preset: str, mode: str, work
         # that a dataset of many short sequences does not spend its time on round trips
         size = max(1, min(16, (total - done) // (8 * workers)))
         with pool_cm as pool:
-            pending = set()
-            queue = _batches(jobs(), size)
-            for batch in queue:  # keep a bounded number in flight, so an interrupt loses little
-                pending.add(pool.submit(write_jobs, batch))
-                if len(pending) >= 2 * workers:
-                    break
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in finished:
-                    for record in f.result():
-                        writer.add(record)
-                        done += 1
-                        if on_progress:
-                            on_progress(done, total)
-                    nxt = next(queue, None)
-                    if nxt is not None:
-                        pending.add(pool.submit(write_jobs, nxt))
+            try:
+                pending = set()
+                queue = _batches(jobs(), size)
+                for batch in queue:  # keep a bounded number in flight, so an interrupt loses little
+                    pending.add(pool.submit(write_jobs, batch))
+                    if len(pending) >= 2 * workers:
+                        break
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for f in finished:
+                        for record in f.result():
+                            writer.add(record)
+                            done += 1
+                            if on_progress:
+                                on_progress(done, total)
+                        nxt = next(queue, None)
+                        if nxt is not None:
+                            pending.add(pool.submit(write_jobs, nxt))
+            except BrokenProcessPool:  # from a result or from submit: the pool is gone either way
+                raise OutputError(f"{out}: a worker process died (killed by the system, out of "
+                                  "memory?) and the pool with it; the sequences written so far are "
+                                  "kept: rerun with --resume") from None
     return writer.finish(name=cfg.name, dataset_version=cfg.dataset_version, seed=cfg.seed,
                          preset=preset, config=to_dict(cfg), order=[s for s, _ in iter_plan(cfg)],
                          splits=split, licence=DATA_LICENCE, datasheet=datasheet(cfg))

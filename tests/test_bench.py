@@ -300,3 +300,22 @@ def test_unknown_methods_fail_before_any_dataset_is_generated(tmp_path: Path):
     with pytest.raises(SuiteError, match="unknown method.*nosuch; registered: .*rbnn-voxnet"):
         run_suite(loaded, tmp_path / "results", only=["nosuch"], workers=1, data_dir=data)
     assert not data.exists() or not any(data.iterdir())
+
+
+def _dies_on_two(job: int) -> int:
+    if job == 2:
+        os.kill(os.getpid(), signal.SIGKILL)  # as the out-of-memory killer does
+    return job
+
+
+def test_a_worker_that_dies_is_one_error_naming_its_job():
+    """It was concurrent.futures' BrokenProcessPool traceback; the bench adds that finished jobs
+    are kept (they are: each writes its job.json as it ends)."""
+    from skyscan.bench.executors import ExecutorError, LocalExecutor, run_jobs
+
+    done = []
+    with pytest.raises(ExecutorError, match=r"a worker process died \(killed by the system, out of memory\?\) "
+                                            r"while these ran: (job \d, )*job 2(, job \d)*; the pool went"):
+        run_jobs(LocalExecutor("fork"), _dies_on_two, [1, 2, 3, 4], 2, lambda j, r: done.append(r),
+                 in_flight_per_worker=1, name=lambda j: f"job {j}")
+    assert 2 not in done

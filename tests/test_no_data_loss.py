@@ -173,6 +173,33 @@ def test_a_run_that_fails_before_any_sequence_leaves_no_folder(tmp_path: Path, c
     assert main(["generate", "tiny", "--out", str(out), "--no-progress", "--workers", "1", "--resume"]) == 0
 
 
+def test_a_generate_worker_that_dies_is_one_line_and_resumable(tmp_path: Path, capsys, monkeypatch):
+    """A pool worker killed mid-run (the out-of-memory killer) was BrokenProcessPool's traceback."""
+    import signal
+
+    import skyscan.generators.dataset as gd
+
+    real = gd.write_job
+
+    def dies_on_scene_7(job):  # runs in a forked pool worker
+        if job.sequence_id == "scene-00007":
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(job)
+
+    monkeypatch.setattr(gd, "write_job", dies_on_scene_7)
+    out = tmp_path / "paper"
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("preset: paper\ngroups: [{name: scene, count: 40}]\n")
+    assert main(["generate", str(cfg), "--out", str(out), "--no-progress", "--workers", "2"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith(f"{out}: a worker process died (killed by the system, out of memory?) "
+                                             "and the pool with it; the sequences written so far are kept: "
+                                             "rerun with --resume"), err
+    monkeypatch.setattr(gd, "write_job", real)
+    assert main(["generate", str(cfg), "--out", str(out), "--no-progress", "--workers", "2", "--resume"]) == 0
+    assert validate_dataset(out).ok
+
+
 def test_a_sequence_is_written_under_a_temporary_name_and_renamed(tmp_path: Path):
     """While a sequence is written, and after a crash, the file at its path is the old one."""
     path = tmp_path / "seq.mcap"
