@@ -56,6 +56,9 @@ class Executor(Protocol):
     """Something that opens a pool of ``workers`` for a batch of jobs."""
 
     name: str
+    #: What a pool's futures raise when a worker died under a job (the system's out-of-memory
+    #: killer, a crash in native code), as opposed to an error of the job's own.
+    lost_worker: tuple[type[BaseException], ...]
 
     def pool(self, workers: int | None) -> Any:
         """A context manager yielding a :class:`Pool`."""
@@ -72,6 +75,7 @@ class LocalExecutor:
     """
 
     name = "local"
+    lost_worker = (BrokenProcessPool,)
 
     def __init__(self, start_method: str | None = None):
         self.start_method = start_method
@@ -107,6 +111,12 @@ class RayExecutor:
 
     def __init__(self, address: str | None = None):
         self.address = address
+
+    @property
+    def lost_worker(self) -> tuple[type[BaseException], ...]:
+        import ray.exceptions as rx  # the pool imported Ray already
+
+        return (rx.WorkerCrashedError, rx.NodeDiedError, rx.LocalRayletDiedError, rx.OutOfMemoryError)
 
     @contextmanager
     def pool(self, workers: int | None) -> Iterator[_RayPool]:
@@ -200,7 +210,7 @@ def run_jobs(executor: Executor | None, fn: Callable, jobs: Iterable[Any], worke
                     nxt = next(queue, None)
                     if nxt is not None:
                         pending[pool.submit(fn, nxt)] = nxt
-        except BrokenProcessPool:  # every job in flight fails with the pool (submit too): name them
+        except executor.lost_worker:  # a local pool fails every job in flight with it: name them
             running = ", ".join(name(j) for j in [*ended, *pending.values()])
             raise ExecutorError(f"a worker process died (killed by the system, out of memory?) while "
-                                f"these ran: {running}; the pool went with it") from None
+                                f"one of these ran: {running}") from None

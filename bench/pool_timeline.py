@@ -54,6 +54,8 @@ def _child(preset: str, workers: int) -> dict:
         """An executor for :func:`generate_dataset`: one pool for both passes, every batch timed
         in its worker."""
 
+        lost_worker = ()  # a worker's death fails the pass with the worker's own error
+
         def __init__(self, pool):
             self._pool = pool
 

@@ -245,6 +245,7 @@ def _write_dataset(cfg: GeneratorConfig, out: Path, preset: str, mode: str, work
         # sequences go out in batches (at least 8 per worker, at most 16 sequences each), so
         # that a dataset of many short sequences does not spend its time on round trips
         size = max(1, min(16, (total - done) // (8 * workers)))
+        lost_worker = executor.lost_worker if executor is not None else (BrokenProcessPool,)
         with pool_cm as pool:
             try:
                 pending = set()
@@ -264,10 +265,10 @@ def _write_dataset(cfg: GeneratorConfig, out: Path, preset: str, mode: str, work
                         nxt = next(queue, None)
                         if nxt is not None:
                             pending.add(pool.submit(write_jobs, nxt))
-            except BrokenProcessPool:  # from a result or from submit: the pool is gone either way
+            except lost_worker:  # from a result or from submit: the pool is gone either way
                 raise OutputError(f"{out}: a worker process died (killed by the system, out of "
-                                  "memory?) and the pool with it; the sequences written so far are "
-                                  "kept: rerun with --resume") from None
+                                  "memory?); the sequences written so far are kept: rerun with "
+                                  "--resume") from None
     return writer.finish(name=cfg.name, dataset_version=cfg.dataset_version, seed=cfg.seed,
                          preset=preset, config=to_dict(cfg), order=[s for s, _ in iter_plan(cfg)],
                          splits=split, licence=DATA_LICENCE, datasheet=datasheet(cfg))

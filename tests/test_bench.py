@@ -315,7 +315,7 @@ def test_a_worker_that_dies_is_one_error_naming_its_job():
 
     done = []
     with pytest.raises(ExecutorError, match=r"a worker process died \(killed by the system, out of memory\?\) "
-                                            r"while these ran: (job \d, )*job 2(, job \d)*; the pool went"):
+                                            r"while one of these ran: (job \d, )*job 2(, job \d)*$"):
         run_jobs(LocalExecutor("fork"), _dies_on_two, [1, 2, 3, 4], 2, lambda j, r: done.append(r),
                  in_flight_per_worker=1, name=lambda j: f"job {j}")
     assert 2 not in done

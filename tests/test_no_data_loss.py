@@ -192,9 +192,8 @@ def test_a_generate_worker_that_dies_is_one_line_and_resumable(tmp_path: Path, c
     cfg.write_text("preset: paper\ngroups: [{name: scene, count: 40}]\n")
     assert main(["generate", str(cfg), "--out", str(out), "--no-progress", "--workers", "2"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].endswith(f"{out}: a worker process died (killed by the system, out of memory?) "
-                                             "and the pool with it; the sequences written so far are kept: "
-                                             "rerun with --resume"), err
+    assert len(err) == 1 and err[0].endswith(f"{out}: a worker process died (killed by the system, out of memory?); "
+                                             "the sequences written so far are kept: rerun with --resume"), err
     monkeypatch.setattr(gd, "write_job", real)
     assert main(["generate", str(cfg), "--out", str(out), "--no-progress", "--workers", "2", "--resume"]) == 0
     assert validate_dataset(out).ok

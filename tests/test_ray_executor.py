@@ -52,3 +52,32 @@ def test_executor_names():
     assert make_executor("local").name == "local" and make_executor("ray", "10.0.0.1:6379").address
     with pytest.raises(Exception, match="--address is for --executor ray"):
         make_executor("local", "x:1")
+
+
+def _dies_on_two(job: int) -> int:
+    import os
+    import signal
+
+    if job == 2:
+        os.kill(os.getpid(), signal.SIGKILL)  # as the out-of-memory killer does
+    return job
+
+
+def test_a_ray_worker_that_dies_is_one_error_naming_its_job(local_ray):
+    """Ray's WorkerCrashedError was a traceback; the other jobs still end (Ray isolates them)."""
+    import sys
+
+    from ray import cloudpickle
+
+    from skyscan.bench.executors import ExecutorError, run_jobs
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # Ray's workers cannot import tests/
+    done = []
+    try:
+        with pytest.raises(ExecutorError, match=r"a worker process died \(killed by the system, out of "
+                                                r"memory\?\) while one of these ran: job 2"):
+            run_jobs(RayExecutor(), _dies_on_two, [1, 2, 3, 4], 2, lambda j, r: done.append(r),
+                     in_flight_per_worker=1, name=lambda j: f"job {j}")
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert 2 not in done and 1 in done
