@@ -166,3 +166,19 @@ def test_opening_a_predictions_file_as_a_sequence_says_what_it_is(tmp_path: Path
         w.write(_result(1_000, 50, 0))
     with pytest.raises(FormatError, match="a skyscan predictions file .*read_predictions"):
         skyscan.open(path)
+
+
+def test_reading_predictions_leaves_the_sequence_readers_summary_cache(tmp_path: Path, dataset: Path):
+    """The sequence reader reuses the last file's parsed schema records (every file of a dataset
+    starts its summary with the same ones); evaluation reads a predictions file between any two
+    sequence files, and must not throw that away each time."""
+    from skyscan.format import SequenceReader, lean
+
+    with SequenceReader(dataset / "sequences" / "seq000.mcap"):
+        pass
+    before = lean._KNOWN_PREFIX
+    path = tmp_path / "p.mcap"
+    with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
+        w.write(_result(100, 5, 0))
+    read_predictions(path)
+    assert before is not None and lean._KNOWN_PREFIX is before

@@ -159,13 +159,10 @@ class LeanSummary:
     summary_start: int = 0
 
 
-def read_summary(f: BinaryIO) -> LeanSummary | None:
-    """Parse the summary section through the footer; None if the file has no summary.
-
-    Raises :class:`CrcError` if the footer records a summary CRC that the bytes do not match, and
-    :class:`ChunkError` (or :class:`struct.error`) on a malformed summary.
-    """
-    global _KNOWN_PREFIX
+def summary_section(f: BinaryIO) -> tuple[int, bytes] | None:
+    """(offset, bytes) of the summary section without its offsets, its CRC checked; None if the
+    file has no summary. :class:`CrcError` if the footer records a CRC the bytes do not match,
+    :class:`ChunkError` if the footer is missing or points outside the file."""
     f.seek(0, 2)
     size = f.tell()
     tail_len = _RECORD.size + _FOOTER.size + len(MAGIC)
@@ -193,7 +190,20 @@ def read_summary(f: BinaryIO) -> LeanSummary | None:
         if got != crc:
             raise CrcError(f"summary section: CRC mismatch (recorded {crc:08x}, computed {got:08x}); "
                            "the file's bytes changed after it was written")
-    buf = whole[:(offsets_start or footer_start) - summary_start]
+    return summary_start, whole[:(offsets_start or footer_start) - summary_start]
+
+
+def read_summary(f: BinaryIO) -> LeanSummary | None:
+    """Parse the summary section through the footer; None if the file has no summary.
+
+    Raises :class:`CrcError` if the footer records a summary CRC that the bytes do not match, and
+    :class:`ChunkError` (or :class:`struct.error`) on a malformed summary.
+    """
+    global _KNOWN_PREFIX
+    section = summary_section(f)
+    if section is None:
+        return None
+    summary_start, buf = section
     out = LeanSummary(summary_start=summary_start)
     pos = 0
     known = _KNOWN_PREFIX

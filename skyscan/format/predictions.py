@@ -45,7 +45,7 @@ from ..errors import FormatError
 from ..results import DETECTION_FIELDS, Detections, FrameResult, TrackState
 from ..version import FORMAT_VERSION, __version__
 from .atomic import commit, temp_path
-from .lean import ChunkError, CrcError, read_summary
+from .lean import ChunkError, CrcError, summary_section
 from .manifest import check_format_version
 from .reader import check_container
 from .topics import SENSOR_FRAME, WORLD_FRAME, file_descriptor_set
@@ -257,7 +257,7 @@ def read_predictions(path: Path) -> tuple[PredictionsInfo, list[FrameResult]]:
     check_container(path)
     try:
         with open(path, "rb") as f:
-            read_summary(f)  # its CRC: the mcap package checks only the chunks'
+            summary_section(f)  # its CRC: the mcap package checks only the chunks'
             f.seek(0)
             reader = make_reader(f, validate_crcs=True)  # a flipped byte is an error, not a score
             meta = next((m.metadata for m in reader.iter_metadata() if m.name == METADATA_NAME), None)
