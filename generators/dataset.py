@@ -26,7 +26,6 @@ from skyscan.config import config_sha256, dump_yaml, to_dict
 from skyscan.errors import ConfigError, DatasetExistsError, LayoutError, OutputError, SkyscanError
 from skyscan.format import MANIFEST_NAME, DatasetWriter, Manifest, SequenceRecord, SequenceWriter, \
     exclusive, load_manifest
-from skyscan.format.dataset_writer import discard_unstarted
 from skyscan.frame import SequenceInfo
 from skyscan.version import FORMAT_VERSION, __version__
 
@@ -194,20 +193,22 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
             if on_progress:
                 on_progress(len(done.sequences), len(done.sequences))
             return done
+        digest = config_sha256(cfg)
+        writer = DatasetWriter(Path(out), digest, mode=mode)  # type: ignore[arg-type]
         try:
-            return _write_dataset(cfg, Path(out), preset, mode, workers, executor, on_progress,
-                                  dump_yaml(cfg), config_sha256(cfg))
+            return _write_dataset(cfg, writer, preset, workers, executor, on_progress, dump_yaml(cfg),
+                                  digest)
         except Exception:
-            if mode == "new":  # failed before any sequence was finished: leave no folder behind
-                discard_unstarted(Path(out), remove_root=created)
+            if mode == "new" and not writer.completed:  # nothing to resume: leave no folder behind
+                writer.discard(remove_root=created)
             raise
 
 
-def _write_dataset(cfg: GeneratorConfig, out: Path, preset: str, mode: str, workers: int | None,
+def _write_dataset(cfg: GeneratorConfig, writer: DatasetWriter, preset: str, workers: int | None,
                    executor: Any, on_progress: Callable[[int, int], None] | None, config_yaml: str,
                    digest: str) -> Manifest:
-    """:func:`generate_dataset`'s writing, with the output folder locked."""
-    writer = DatasetWriter(out, digest, mode=mode)  # type: ignore[arg-type]
+    """:func:`generate_dataset`'s writing, with the output folder locked and opened."""
+    out = writer.root
     split = splits(cfg)
     test_ids = set(split["test"]) if cfg.disjoint_pools else set()
 

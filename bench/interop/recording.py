@@ -7,7 +7,6 @@ every metric that needs no ground truth (timings, detections, track lengths) can
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import re
 from collections.abc import Callable, Iterable
@@ -80,15 +79,5 @@ def write_recording(out: Path, sequences: Iterable[tuple[str, Iterable[Frame]]],
                              order=order, splits={"test": order}, labelled=False,
                              licence=UNKNOWN_LICENCE, datasheet=datasheet)
     except BaseException:
-        _discard(writer, [writer.sequence_path(sid) for sid in order], remove_root=not existed)
+        writer.discard(remove_root=not existed)
         raise
-
-
-def _discard(writer: DatasetWriter, written: list[Path], remove_root: bool) -> None:
-    """Remove an unfinished import: its sequence files and journal, then the folders if empty
-    (nothing else in them is touched)."""
-    for p in [*written, writer.journal]:
-        p.unlink(missing_ok=True)
-    for d in [writer.seq_dir, *([writer.root] if remove_root else [])]:
-        with contextlib.suppress(OSError):  # not empty: something else is in it, keep it
-            d.rmdir()

@@ -60,22 +60,6 @@ def exclusive(root: Path) -> Iterator[None]:
         os.close(fd)  # releases the lock
 
 
-def discard_unstarted(root: Path, remove_root: bool) -> None:
-    """After a new run failed before it finished any sequence (a config the layout cannot place,
-    say): remove its journal and its empty folders, so that the same command can simply be run
-    again. A run that finished some sequences is left for ``--resume``; nothing else is touched."""
-    journal = Path(root) / JOURNAL_NAME
-    try:
-        if journal.is_file() and len(journal.read_text(errors="replace").splitlines()) > 1:
-            return
-        journal.unlink(missing_ok=True)
-    except OSError:
-        return
-    for d in (Path(root) / SEQUENCES_DIR, *([Path(root)] if remove_root else [])):
-        with suppress(OSError):  # not empty: keep it
-            d.rmdir()
-
-
 #: What to do about a damaged journal line (only a torn last line is dropped on its own: a line
 #: in the middle, or the first, which says which config the files were written from, is not guessed).
 DAMAGED_JOURNAL = ("; the journal is damaged: delete that line to write its sequence again (not the "
@@ -236,6 +220,18 @@ class DatasetWriter:
     def completed(self) -> dict[str, SequenceRecord]:
         """Sequences already written and verified (from a resumed run, or this one)."""
         return dict(self._done)
+
+    def discard(self, remove_root: bool) -> None:
+        """Remove what a run that will not be resumed wrote (an import that failed, a new run that
+        failed before finishing a sequence): the sequence files it journalled, the journal, then
+        the sequences folder and, with ``remove_root``, the dataset folder, each only if empty;
+        nothing else in them is touched. Not for a resumed run, whose earlier files it would take."""
+        for rec in self._done.values():
+            (self.seq_dir / rec.file).unlink(missing_ok=True)
+        self.journal.unlink(missing_ok=True)
+        for d in (self.seq_dir, *([self.root] if remove_root else [])):
+            with suppress(OSError):  # not empty: keep it
+                d.rmdir()
 
     def sequence_path(self, sequence_id: str) -> Path:
         return self.seq_dir / f"{sequence_id}.mcap"
