@@ -193,7 +193,6 @@ def run_jobs(executor: Executor | None, fn: Callable, jobs: Iterable[Any], worke
     with executor.pool(workers) as pool:
         queue = iter(jobs)
         pending: dict[Future, Any] = {}
-        ended: list[Any] = []  # a job whose result was being taken when the pool broke
         try:
             for job in queue:
                 pending[pool.submit(fn, job)] = job
@@ -202,15 +201,12 @@ def run_jobs(executor: Executor | None, fn: Callable, jobs: Iterable[Any], worke
             while pending:
                 finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
                 for f in finished:
-                    job = pending.pop(f)
-                    ended = [job]
-                    result = f.result()
-                    ended = []
-                    on_done(job, result)
+                    result = f.result()  # raising, f's job is still among the pending
+                    on_done(pending.pop(f), result)
                     nxt = next(queue, None)
                     if nxt is not None:
                         pending[pool.submit(fn, nxt)] = nxt
         except executor.lost_worker:  # a local pool fails every job in flight with it: name them
-            running = ", ".join(name(j) for j in [*ended, *pending.values()])
+            running = ", ".join(name(j) for j in pending.values())
             raise ExecutorError(f"a worker process died (killed by the system, out of memory?) while "
                                 f"one of these ran: {running}") from None
