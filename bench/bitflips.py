@@ -47,30 +47,28 @@ def _sequence_reader(dataset: Path, name: str, work: Path) -> tuple[Path, Callab
     return work / "sequences" / name, read
 
 
-def _predictions_reader(path: Path) -> Callable[[Path], str]:
+def _predictions_digest(p: Path) -> str:
+    """sha256 of what ``read_predictions`` gives."""
     from skyscan.format.predictions import read_predictions
 
-    def digest(p: Path) -> str:
-        info, frames = read_predictions(p)
-        h = hashlib.sha256(repr(info).encode())
-        for f in frames:
-            h.update(repr((f.timestamp_ns, f.tracks)).encode() + f.clusters.tobytes())
-            for k in ("center", "extent", "num_points", "score"):
-                h.update(getattr(f.detections, k).tobytes())
-        return h.hexdigest()
-    return digest
+    info, frames = read_predictions(p)
+    h = hashlib.sha256(repr(info).encode())
+    for f in frames:
+        h.update(repr((f.timestamp_ns, f.tracks)).encode() + f.clusters.tobytes())
+        for k in ("center", "extent", "num_points", "score"):
+            h.update(getattr(f.detections, k).tobytes())
+    return h.hexdigest()
 
 
-def _checkpoint_reader(path: Path) -> Callable[[Path], str]:
+def _checkpoint_digest(p: Path) -> str:
+    """sha256 of the parameters and weights ``VoxNetClassifier.load`` gives."""
     from skyscan.methods.voxnet import VoxNetClassifier
 
-    def digest(p: Path) -> str:
-        clf = VoxNetClassifier.load(p)
-        h = hashlib.sha256(repr(clf.get_params()).encode())
-        for name, t in clf.net_.state_dict().items():
-            h.update(name.encode() + t.numpy().tobytes())
-        return h.hexdigest()
-    return digest
+    clf = VoxNetClassifier.load(p)
+    h = hashlib.sha256(repr(clf.get_params()).encode())
+    for name, t in clf.net_.state_dict().items():
+        h.update(name.encode() + t.numpy().tobytes())
+    return h.hexdigest()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -90,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
             want = "rejected by validate"
         else:
             source = args.paths[0]
-            read = (_predictions_reader if args.kind == "predictions" else _checkpoint_reader)(source)
+            read = _predictions_digest if args.kind == "predictions" else _checkpoint_digest
             intact, target = source.read_bytes(), work / source.name
             want = read(source)
         counts = {"error": 0, "same": 0, "OTHER DATA": 0}

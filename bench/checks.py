@@ -1,4 +1,5 @@
-"""Range checks of command-line numbers, each one clear error naming the option and the value."""
+"""Command-line values: range checks, KEY=VALUE readings and output paths; each wrong one is a
+clear error naming the option and the value."""
 
 from __future__ import annotations
 
@@ -8,6 +9,9 @@ import re
 from pathlib import Path
 from typing import Any
 
+import yaml
+
+from skyscan.config import parse_yaml
 from skyscan.errors import ConfigError
 
 
@@ -45,11 +49,7 @@ def parse_value(text: str, where: str) -> Any:
             return json.loads(t)
         except json.JSONDecodeError:
             pass
-        import yaml  # a flow collection with bare words: {a: 1}
-
-        from skyscan.config import parse_yaml
-
-        try:
+        try:  # a flow collection with bare words: {a: 1}
             value = parse_yaml(t)
         except yaml.YAMLError as e:
             raise ConfigError(f"{where}: {t!r} is not a valid list or mapping "

@@ -11,8 +11,6 @@ import sys
 from pathlib import Path
 
 
-
-
 def _params(pairs: list[str] | None) -> dict:
     """``--param KEY=VALUE`` pairs (values as :func:`~skyscan.bench.checks.parse_value` reads them)."""
     from .checks import key_values

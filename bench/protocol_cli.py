@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-
 from .checks import at_least, output_file, parse_value
 from .protocol import ProtocolError, run
 from .segsweep import run_sweep

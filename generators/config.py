@@ -330,6 +330,12 @@ def _range_limits(s: SensorConfig) -> tuple[str, str] | None:
     return None
 
 
+def _spin_rate(v: float) -> str | None:
+    # a sweep holds rotation period x firing rate steps: 1e-6 Hz asked NumPy for 153 GiB
+    return None if 1.0 <= v <= 50.0 else ("must be in [1, 50] Hz (spinning LiDARs turn at 5-20 Hz, and "
+                                           "a sweep's firing steps grow as the rate falls)")
+
+
 def _fits_the_field(s: SceneConfig) -> tuple[str, str] | None:
     # the farthest point of the field from the sensor is a corner, half a diagonal away
     if s.sensor_clearance_m >= s.field_size_m / 2 * 2**0.5:
@@ -356,12 +362,6 @@ register_checks(NoiseConfig, range_sigma_m=at_least(0), per_laser_bias_sigma_m=a
                 detect_reflectivity=between(1e-6, 1.0), detect_range_m=positive,
                 detect_sharpness=positive, base_dropout=probability, attenuation_per_m=at_least(0),
                 intensity_sigma=at_least(0))
-def _spin_rate(v: float) -> str | None:
-    # a sweep holds rotation period x firing rate steps: 1e-6 Hz asked NumPy for 153 GiB
-    return None if 1.0 <= v <= 50.0 else ("must be in [1, 50] Hz (spinning LiDARs turn at 5-20 Hz, and "
-                                           "a sweep's firing steps grow as the rate falls)")
-
-
 register_checks(SensorConfig, _range_limits, rotation_hz=_spin_rate,
                 min_range_m=optional(at_least(0)), max_range_m=optional(positive))
 register_checks(SceneConfig, _fits_the_field, field_size_m=positive, sensor_clearance_m=at_least(0),
