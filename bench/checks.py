@@ -70,6 +70,13 @@ def key_values(items: list[str] | None, option: str) -> dict[str, Any]:
     return out
 
 
+def file_above(path: Path) -> Path | None:
+    """The nearest existing folder above ``path`` where that is a file instead: nothing can be
+    made under it (None where the path can be made)."""
+    ancestor = next((p for p in Path(path).parents if p.exists()), None)
+    return ancestor if ancestor is not None and not ancestor.is_dir() else None
+
+
 def output_file(option: str, path: Path | None, parent_must_exist: bool = True) -> None:
     """:class:`ConfigError` now, not after minutes of work, for an output file that cannot be
     written: a folder, a path under a file, or (``parent_must_exist``) one under a missing folder."""
@@ -78,8 +85,8 @@ def output_file(option: str, path: Path | None, parent_must_exist: bool = True) 
     path = Path(path)
     if path.is_dir():
         raise ConfigError(f"{option} {path}: is a folder; give the file to write")
-    ancestor = next((p for p in path.parents if p.exists()), None)  # the nearest that exists
-    if ancestor is not None and not ancestor.is_dir():
-        raise ConfigError(f"{option} {path}: {ancestor} is a file, not a folder")
+    blocking = file_above(path)
+    if blocking is not None:
+        raise ConfigError(f"{option} {path}: {blocking} is a file, not a folder")
     if parent_must_exist and not path.parent.is_dir():
         raise ConfigError(f"{option} {path}: no folder {path.parent}")

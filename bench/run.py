@@ -43,6 +43,7 @@ from skyscan.registry import methods as registry
 from skyscan.results import FrameResult
 from skyscan.version import FORMAT_VERSION, __version__
 
+from .checks import file_above
 from .fit_cache import fit_key, load_fitted, save_fitted
 from .plain import plain
 from .progress import progress
@@ -197,9 +198,9 @@ def check_result(result: Any, frame: Frame, where: str) -> FrameResult:
 def check_run_folder(out: Path) -> None:
     """Refuse an ``out`` that is not a run folder (a file, or a folder holding anything else)."""
     if not out.exists():
-        ancestor = next((p for p in out.parents if p.exists()), None)  # checked before the fit
-        if ancestor is not None and not ancestor.is_dir():
-            raise RunExistsError(f"{out}: {ancestor} is a file, not a folder")
+        blocking = file_above(out)  # checked before the fit, not when the predictions are written
+        if blocking is not None:
+            raise RunExistsError(f"{out}: {blocking} is a file, not a folder")
         return
     if not out.is_dir():
         raise RunExistsError(f"{out}: is a file, not a run folder")

@@ -177,8 +177,9 @@ def generate_dataset(cfg: GeneratorConfig, out: Path, *, preset: str = "", mode:
         Processes; default the machine's cores. 1 runs in this process.
     executor : optional
         Where the sequences are written: an object whose ``pool(workers)`` is a context manager
-        with ``submit(fn, *args) -> Future`` (``skyscan.bench.executors``: local or Ray); default a
-        local process pool. The files do not depend on it.
+        with ``submit(fn, *args) -> Future``, and whose ``lost_worker`` names the exceptions by
+        which that pool reports a dead worker (``skyscan.bench.executors``: local or Ray); default
+        a local process pool. The files do not depend on it.
     on_progress : callable(done, total), optional
         Called after every sequence (including those kept from an interrupted run).
     """
