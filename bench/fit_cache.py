@@ -27,19 +27,18 @@ def fit_key(method: str, params: dict, train_sha256: str, train_ids: list[str]) 
     return hashlib.sha256(doc.encode()).hexdigest()[:32]
 
 
-def load_fitted(cache: Path | None, key: str, kind: type | None = None) -> Any | None:
-    """The fitted method saved under ``key`` (an instance of ``kind`` where given), or None: none
-    saved, or one that no longer loads (a damaged file, a pickle of code since changed), which the
-    caller fits again and overwrites. The cache holds only skyscan's own pickles."""
+def load_fitted(cache: Path | None, key: str) -> Any | None:
+    """The fitted method saved under ``key``, or None: none saved, or one that no longer loads (a
+    damaged file, a pickle of code since changed), which the caller fits again and overwrites.
+    The cache holds only skyscan's own pickles."""
     path = Path(cache) / f"{key}.pkl" if cache is not None else None
     if path is None or not path.is_file():
         return None
     try:
         with open(path, "rb") as f:
-            method = pickle.load(f)
+            return pickle.load(f)
     except Exception:  # unpickling a damaged file can raise almost anything
         return None
-    return method if kind is None or isinstance(method, kind) else None
 
 
 def save_fitted(cache: Path | None, key: str, method: Any) -> None:

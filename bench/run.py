@@ -270,7 +270,7 @@ def run_method(spec: RunSpec, show_progress: bool | None = False) -> dict:
     method = build_method(spec.method, dict(spec.params), spec.seed)
     key = fit_key(spec.method, method.get_params(), dataset_sha256(train_ds), train_ids)
     t0 = time.perf_counter()
-    cached = load_fitted(spec.fit_cache, key, type(method))
+    cached = load_fitted(spec.fit_cache, key)
     if cached is not None:
         method = cached
     else:
