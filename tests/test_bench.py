@@ -319,3 +319,25 @@ def test_a_worker_that_dies_is_one_error_naming_its_job():
         run_jobs(LocalExecutor("fork"), _dies_on_two, [1, 2, 3, 4], 2, lambda j, r: done.append(r),
                  in_flight_per_worker=1, name=lambda j: f"job {j}")
     assert 2 not in done
+
+
+def test_a_record_that_parses_but_is_not_one_is_damaged_too(tmp_path: Path, data_dir: Path, capsys):
+    """Valid JSON without what the bench and the report read: a job.json with no status is run
+    again; a metrics.json with no meta is one line from the leaderboard."""
+    suite = write_suite(tmp_path / "suite", shuffles=1)
+    out = tmp_path / "results"
+    lines: list[str] = []
+    run = lambda: run_suite(load_suite(suite, allow_unfrozen=True), out, only=["grid-gauss"],  # noqa: E731
+                            tasks=["main"], workers=1, data_dir=data_dir, log=lines.append)
+    run()
+    job, metrics = out / "runs/main/grid-gauss/s0/job.json", out / "runs/main/grid-gauss/s0/metrics.json"
+    metrics.write_text("{}")
+    assert main(["leaderboard", str(out), "--out", str(tmp_path / "lb")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"skyscan leaderboard: error: {metrics}: damaged, its meta lacks 'meta'; rerun the same "
+                   "skyscan bench command on the folder: it runs that job again"], err
+    job.write_text('{"task": "main"}')
+    lines.clear()
+    run()
+    assert any(f"{job}: damaged, status None; running the job again" in line for line in lines), lines
+    assert main(["leaderboard", str(out), "--out", str(tmp_path / "lb")]) == 0

@@ -182,3 +182,16 @@ def test_reading_predictions_leaves_the_sequence_readers_summary_cache(tmp_path:
         w.write(_result(100, 5, 0))
     read_predictions(path)
     assert before is not None and lean._KNOWN_PREFIX is before
+
+
+def test_a_flipped_byte_in_the_summary_is_one_error(tmp_path: Path):
+    """The mcap package checks only the chunks' CRCs; the summary's is checked too."""
+    path = tmp_path / "seq.mcap"
+    with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
+        w.write(_result(100, 50, 0))
+    data = path.read_bytes()
+    summary_start = struct.unpack("<Q", data[-8 - 20:-8 - 12])[0]
+    at = summary_start + 20
+    path.write_bytes(data[:at] + bytes([data[at] ^ 1]) + data[at + 1:])
+    with pytest.raises(FormatError, match=r"seq.mcap: summary section: CRC mismatch"):
+        read_predictions(path)
