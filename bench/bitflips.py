@@ -78,6 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--flips", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    if args.flips < 1:
+        ap.error(f"--flips must be >= 1, got {args.flips}")
+    if args.kind == "sequence":
+        if len(args.paths) != 2 or not (args.paths[0] / "dataset.yaml").is_file():
+            ap.error("sequence takes DATASET FILE.mcap: a dataset folder and one of its sequence files")
+        if not (args.paths[0] / "sequences" / args.paths[1].name).is_file():
+            ap.error(f"{args.paths[1].name}: not a sequence file of {args.paths[0]}")
+    elif len(args.paths) != 1 or not args.paths[0].is_file():
+        ap.error(f"{args.kind} takes one FILE: {' '.join(map(str, args.paths))} is not one")
     rng = random.Random(args.seed)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
@@ -90,7 +99,10 @@ def main(argv: list[str] | None = None) -> int:
             source = args.paths[0]
             read = _predictions_digest if args.kind == "predictions" else _checkpoint_digest
             intact, target = source.read_bytes(), work / source.name
-            want = read(source)
+            try:
+                want = read(source)
+            except SkyscanError as e:
+                ap.error(f"the intact file does not read: {e}")
         counts = {"error": 0, "same": 0, "OTHER DATA": 0}
         for _ in range(args.flips):
             target.write_bytes(flipped(intact, rng))
