@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
                 want = read(source)
             except SkyscanError as e:
                 ap.error(f"the intact file does not read: {e}")
-        counts = {"error": 0, "same": 0, "OTHER DATA": 0}
+        counts = {"error": 0, "same": 0, "OTHER DATA": 0, "TRACEBACK": 0}
         for _ in range(args.flips):
             target.write_bytes(flipped(intact, rng))
             try:
@@ -111,12 +111,16 @@ def main(argv: list[str] | None = None) -> int:
             except SkyscanError:
                 counts["error"] += 1
                 continue
+            except Exception:  # anything but skyscan's one-line errors is a bug too
+                counts["TRACEBACK"] += 1
+                continue
             counts["same" if got == want else "OTHER DATA"] += 1
     print(f"{args.flips} single-bit flips of {args.paths[-1]} ({len(intact)} bytes, seed {args.seed}): "
           f"{counts['error']} an error on reading, {counts['same'] + counts['OTHER DATA']} read, of which "
           + (f"{counts['same']} rejected by validate and {counts['OTHER DATA']} valid"
-             if args.kind == "sequence" else f"{counts['same']} the same and {counts['OTHER DATA']} other data"))
-    return 1 if counts["OTHER DATA"] else 0
+             if args.kind == "sequence" else f"{counts['same']} the same and {counts['OTHER DATA']} other data")
+          + (f"; {counts['TRACEBACK']} ended in another exception than skyscan's" if counts["TRACEBACK"] else ""))
+    return 1 if counts["OTHER DATA"] or counts["TRACEBACK"] else 0
 
 
 if __name__ == "__main__":
