@@ -77,6 +77,10 @@ def test_decodes_with_plain_mcap_and_protobuf_decoder(dataset: Path):
             i = (message.log_time - 1_000_000_000) // 100_000_000
             if channel.topic == "/lidar/points":
                 assert decoded.point_stride == 28 and decoded.frame_id == "lidar"
+                # Foxglove places the cloud by this pose within its frame: it must be the identity
+                pos, rot = decoded.pose.position, decoded.pose.orientation
+                assert (pos.x, pos.y, pos.z, rot.x, rot.y, rot.z, rot.w) == (0, 0, 0, 0, 0, 0, 1)
+                assert decoded.timestamp.seconds * 10**9 + decoded.timestamp.nanos == message.log_time
                 fields = {fl.name: fl.offset for fl in decoded.fields}
                 x = np.frombuffer(decoded.data, np.float32).reshape(-1, 7)[:, fields["x"] // 4]
                 np.testing.assert_array_equal(x, want[i].points.xyz[:, 0])

@@ -300,3 +300,97 @@ def test_the_bit_flip_sweep_finds_no_flip_that_reads_as_other_data(dataset: Path
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith(f"60 single-bit flips of {seq} (") and out[0].endswith(" and 0 valid"), out
     assert out[1].endswith(" and 0 other data"), out
+
+
+def _chunk_and_summary_crcs(path: Path) -> tuple[list[int], int]:
+    from mcap.records import Chunk, Footer
+
+    with open(path, "rb") as f:
+        records = list(StreamReader(f, emit_chunks=True).records)
+    return ([r.uncompressed_crc for r in records if isinstance(r, Chunk)],
+            next(r.summary_crc for r in records if isinstance(r, Footer)))
+
+
+def test_a_file_written_without_crcs_reads_and_verifies(dataset: Path, tmp_path: Path):
+    """MCAP's CRCs are optional (0 = none written): a file from a writer that records none reads
+    back the same frames and passes ``verify``; it is not mistaken for a corrupt one."""
+    src = dataset / "sequences" / "seq000.mcap"
+    dst = tmp_path / "nocrc.mcap"
+    resave_mcap(src, dst, enable_crcs=False, attachments=True)
+    chunk_crcs, summary_crc = _chunk_and_summary_crcs(dst)
+    assert chunk_crcs and set(chunk_crcs) == {0} and summary_crc == 0
+    assert all(c != 0 for c in _chunk_and_summary_crcs(src)[0])  # the original has them
+    got, want = _read_all(dst), _read_all(src)
+    assert len(got) == len(want) == 3
+    assert all(a.points.equals(b.points) and a.objects == b.objects for a, b in zip(got, want, strict=True))
+    with SequenceReader(dst) as r:
+        counts, points = r.verify()
+        assert r.config_yaml() == SequenceReader(src).config_yaml()
+    assert counts["/lidar/points"] == 3 and points == sum(len(f.points) for f in want)
+
+
+@pytest.mark.parametrize("offsets_start", ["past the end", "before the summary"])
+def test_a_footer_pointing_outside_the_file_is_refused_without_a_crc(dataset: Path, tmp_path: Path,
+                                                                      offsets_start: str):
+    """Where no summary CRC was written, the footer's summary-offset pointer is checked by hand: one
+    that points past the footer or before the summary is an unreadable file, not a summary cut at
+    the wrong place."""
+    path = tmp_path / "nocrc.mcap"
+    resave_mcap(dataset / "sequences" / "seq000.mcap", path, enable_crcs=False)
+    data = bytearray(path.read_bytes())
+    summary_start, old = struct.unpack_from("<QQ", data, len(data) - 8 - 20)
+    assert 0 < summary_start < old < len(data)
+    new = len(data) + 100 if offsets_start == "past the end" else summary_start - 1
+    struct.pack_into("<Q", data, len(data) - 8 - 12, new)
+    path.write_bytes(bytes(data))
+    with pytest.raises(FormatError, match=r"nocrc.mcap: unreadable MCAP \(footer points outside the file\)"):
+        SequenceReader(path)
+
+
+def _write_frames_in_order(src: Path, dst: Path, order: list[int]) -> None:
+    """``src``'s frames copied with the ``mcap`` writer in the order ``order`` (by frame index)."""
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out)
+        w.start()
+        for schema in summary.schemas.values():
+            w.register_schema(schema.name, schema.encoding, schema.data)
+        for ch in summary.channels.values():
+            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        msgs = list(reader.iter_messages())
+        times = sorted({m.log_time for _, _, m in msgs})
+        for k in order:
+            for _, ch, m in msgs:
+                if m.log_time == times[k]:
+                    w.add_message(ch.id, m.log_time, m.data, m.publish_time)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        w.finish()
+
+
+def test_verify_names_the_first_message_out_of_time_order(dataset: Path, tmp_path: Path):
+    src = dataset / "sequences" / "seq000.mcap"
+    path = tmp_path / "unordered.mcap"
+    _write_frames_in_order(src, path, [0, 2, 1])
+    with SequenceReader(path) as r:
+        with pytest.raises(FormatError, match=r"unordered.mcap: /tf message 3 at 1100000000 ns is not after "
+                                              r"the one before \(1200000000 ns\)"):
+            r.verify()
+
+
+def test_a_frame_at_time_zero_verifies(tmp_path: Path):
+    """0 ns is a valid MCAP log time (a clock that starts at the first sweep, as an imported
+    recording may): the first message is compared with nothing before it."""
+    from skyscan.format import write_sequence
+    from skyscan.frame import Frame, Points
+
+    from conftest import make_info
+
+    path = tmp_path / "zero.mcap"
+    write_sequence(path, make_info("zero"), [Frame(0, np.eye(4), Points.empty(), ()),
+                                             Frame(1, np.eye(4), Points.empty(), ())], "{}\n")
+    with SequenceReader(path) as r:
+        counts, points = r.verify()
+        assert [f.timestamp_ns for f in r] == [0, 1]
+    assert counts["/tf"] == 2 and points == 0

@@ -88,6 +88,34 @@ def test_two_readers_interleaved_keep_their_own_chunks(written, path_kind, tmp_p
         assert all(_same(g, w) for g, w in zip(again, frames, strict=True))
 
 
+def test_chunk_buffers_go_back_to_a_bounded_pool_and_are_reused(written, monkeypatch):
+    """Memory stays flat however many readers come and go: each reader takes a buffer from the pool
+    (or a new one) and gives it back when done; the pool keeps at most ``_SPARE_MAX`` of them, and
+    the next reader decompresses into one of those instead of allocating its own."""
+    monkeypatch.setattr(chunk_reader, "_SPARE", [])
+    monkeypatch.setattr(chunk_reader, "REUSE_MIN", 0)
+    path, frames = written
+    readers = [SequenceReader(path) for _ in range(4)]
+    iterators = [iter(r) for r in readers]
+    for it in iterators:
+        next(it)  # four iterations at once, each holding a buffer of its own
+    assert chunk_reader._SPARE == []
+    for it in iterators:
+        assert sum(1 for _ in it) == len(frames) - 1
+    assert len(chunk_reader._SPARE) == chunk_reader._SPARE_MAX == 2
+    assert all(isinstance(b, bytearray) and len(b) >= 1 << 20 for b in chunk_reader._SPARE)
+    kept = list(chunk_reader._SPARE)
+    with SequenceReader(path) as again:
+        it = iter(again)
+        got = [next(it)]
+        assert chunk_reader._SPARE == [kept[0]] and chunk_reader._SPARE[0] is kept[0]  # took kept[1]
+        got += list(it)
+    assert all(_same(g, w) for g, w in zip(got, frames, strict=True))
+    assert [id(b) for b in chunk_reader._SPARE] == [id(b) for b in kept]  # and gave it back
+    for r in readers:
+        r.close()
+
+
 def _chunk_header(path: Path, k: int) -> int:
     """Byte offset of chunk ``k``'s uncompressed-size field (after opcode, length, start, end)."""
     with open(path, "rb") as f:
