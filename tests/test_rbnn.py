@@ -56,6 +56,16 @@ def test_diagonal_chains_and_exact_radius_match_oracle():
     assert got[0] == got[19] and len(set(got[20:40])) == 20 and got[40] == got[42]
 
 
+def test_an_exact_radius_pair_behind_the_cells_extreme_points_is_found():
+    """Two cells apart, the pair test's shortcut compares only the points farthest towards each other
+    (here 0.76 m apart); the pair exactly r apart lies behind them, so the full test must count it."""
+    r = 0.75  # -0.25 and 0.5 are exact in binary: the pair is exactly 0.75 m apart
+    xyz = np.array([[-0.25, 0.0, 0.0], [-0.01, 0.4, 0.4], [0.5, 0.0, 0.0]])
+    assert np.linalg.norm(xyz[1] - xyz[2]) > r and np.linalg.norm(xyz[0] - xyz[2]) == r
+    np.testing.assert_array_equal(oracle(xyz, r), [0, 0, 0])
+    np.testing.assert_array_equal(rbnn(xyz, r), [0, 0, 0])
+
+
 def test_points_on_cell_boundaries_match_oracle():
     # a lattice at exactly the cell edge r/sqrt(3) and at half of it: every point sits on cell faces
     r = 1.0
