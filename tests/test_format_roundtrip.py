@@ -86,6 +86,8 @@ def test_decodes_with_plain_mcap_and_protobuf_decoder(dataset: Path):
                 np.testing.assert_array_equal(x, want[i].points.xyz[:, 0])
             elif channel.topic == "/tf":
                 assert (decoded.parent_frame_id, decoded.child_frame_id) == ("world", "lidar")
+                # a viewer looks the transform up by this time
+                assert decoded.timestamp.seconds * 10**9 + decoded.timestamp.nanos == message.log_time
                 assert decoded.translation.z == pytest.approx(1.8)
             else:
                 ids = sorted(e.id for e in decoded.entities)
