@@ -394,3 +394,19 @@ def test_a_frame_at_time_zero_verifies(tmp_path: Path):
         counts, points = r.verify()
         assert [f.timestamp_ns for f in r] == [0, 1]
     assert counts["/tf"] == 2 and points == 0
+
+
+def test_an_unchunked_file_with_a_data_crc_is_checked_by_verify(dataset: Path, tmp_path: Path):
+    """A file without chunks (another writer's) is read through the ``mcap`` package, which checks
+    no CRC of loose messages; the data section's CRC, where the writer recorded one, is what covers
+    them, and ``verify`` checks it as it does for skyscan's own files."""
+    path = tmp_path / "unchunked.mcap"
+    resave_mcap(dataset / "sequences" / "seq000.mcap", path, use_chunking=False, enable_data_crcs=True)
+    with SequenceReader(path) as r:
+        assert r.verify()[0]["/lidar/points"] == 3  # clean: it verifies
+    with open(path, "rb") as f:
+        points = next(m.data for _, ch, m in make_reader(f).iter_messages() if ch.topic == "/lidar/points")
+    _flip(path, path.read_bytes().index(points[-56:]))  # the first cloud's next-to-last point's x
+    assert len(_read_all(path)) == 3  # the frames still decode: nothing but the CRC can tell
+    with SequenceReader(path) as r, pytest.raises(CorruptFileError, match="unchunked.mcap: data section: CRC mismatch"):
+        r.verify()

@@ -129,7 +129,7 @@ class SequenceReader:
                 raise NotMcapError(f"{self.path}: not an MCAP file (it does not start with the MCAP magic)")
             summary = read_summary(self._file)
             if summary is None or not summary.chunks:
-                summary = self._summary_from_mcap()
+                summary = self._summary_from_mcap(summary.summary_start if summary else 0)
             self._summary = summary
             topics = self._check_topics(summary)
             if METADATA_NAME not in summary.metadata:
@@ -205,8 +205,10 @@ class SequenceReader:
             skyscan_version=m["skyscan_version"], generator=m["generator"], preset=m["preset"],
             seed=seed, config_sha256=m["config_sha256"], sensor=m["sensor"])
 
-    def _summary_from_mcap(self) -> LeanSummary:
-        """The summary through the ``mcap`` package (files written without chunk indexes)."""
+    def _summary_from_mcap(self, summary_start: int = 0) -> LeanSummary:
+        """The summary through the ``mcap`` package (files written without chunk indexes);
+        ``summary_start`` as the footer gives it (0 if unknown), for :meth:`verify`'s check of the
+        data section's CRC."""
         summary = self._mcap().get_summary()
         if summary is None:
             raise TruncatedFileError(f"{self.path}: MCAP file has no summary section")
@@ -219,6 +221,7 @@ class SequenceReader:
             chunks=sorted((c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes),
             metadata={m.name: (m.offset, m.length) for m in summary.metadata_indexes},
             attachments={a.name: (a.offset, a.length) for a in summary.attachment_indexes},
+            summary_start=summary_start,
         )
 
     def _mcap(self) -> SeekingReader:
