@@ -42,3 +42,54 @@ def test_bootstrap_and_aggregate():
     # replicate means 0.8, 0.9, 0.9 -> percentiles
     assert a["roc_auc"]["bootstrap_95"] == pytest.approx([np.percentile([0.8, 0.9, 0.9], 2.5),
                                                           np.percentile([0.8, 0.9, 0.9], 97.5)])
+
+
+def test_mismatched_or_two_dimensional_inputs_are_refused_by_name():
+    for y, s in ((Y, S[:3]), (Y.reshape(2, 2), S.reshape(2, 2))):
+        with pytest.raises(ValueError, match=r"must be 1-D of one length"):
+            scores(y, s)
+
+
+def test_default_range_bins_are_the_leaderboards():
+    r = scores(Y, S, ranges=np.array([5.0, 25.0, 49.9, 50.0]))
+    per = r["roc_auc_per_range"]
+    assert list(per) == ["0-10", "10-20", "20-30", "30-50", "50-120"]
+    assert [per[b]["n"] for b in per] == [1, 0, 1, 1, 1]  # 49.9 in 30-50, 50.0 in 50-120 (half-open)
+
+
+def test_bootstrap_resamples_positives_and_negatives_apart():
+    """One positive among four negatives: a plain bootstrap would often draw no positive (and no
+    AUC); the stratified one keeps one in every resample, whose AUC is then the share of the
+    resampled negatives scored below it: a multiple of 1/4, with mean 2/4 (binomial, 4 draws)."""
+    y = np.array([1, 0, 0, 0, 0])
+    s = np.array([0.5, 0.1, 0.2, 0.6, 0.7])
+    b = bootstrap_aucs(y, s, n=1000, seed=3)
+    assert np.isfinite(b).all() and set(np.unique(b)) <= {0.0, 0.25, 0.5, 0.75, 1.0}
+    assert b.mean() == pytest.approx(0.5, abs=0.03)  # 4 sd: sqrt(4 / 4) / 4 / sqrt(1000) = 0.008
+    assert np.mean(b == 0.0) == pytest.approx(1 / 16, abs=0.03)  # all four draws above it (4 sd)
+    assert np.isnan(bootstrap_aucs(np.zeros(4), S, n=5)).all()  # one class: no AUC
+
+
+def test_aggregate_by_hand_with_missing_scores_and_range_bins():
+    """Splits whose score is None (one class) are left out of that score's mean, per range bin
+    too; the Hanley-McNeil error uses the mean ROC-AUC and the mean class counts."""
+    def split(auc, pr, tpr, n, pos, near, far):
+        return {"roc_auc": auc, "pr_auc": pr, "tpr_at_1pct_fpr": tpr, "n": n, "positives": pos,
+                "roc_auc_per_range": {"0-10": {"n": 4, "positives": 1, "roc_auc": near},
+                                      "10-20": {"n": n - 4, "positives": pos - 1, "roc_auc": far}}}
+
+    per = [split(0.8, 0.5, None, 20, 4, 0.6, None), split(0.9, 0.7, 0.2, 30, 6, None, None),
+           split(1.0, 0.9, 0.4, 40, 8, 0.9, 0.7)]
+    a = aggregate(per)
+    assert a["roc_auc"] == {"mean": pytest.approx(0.9), "std": pytest.approx(0.1), "min": 0.8, "max": 1.0,
+                            "splits": 3, "hanley_mcneil_se": pytest.approx(hanley_mcneil_se(0.9, 6, 24))}
+    assert a["tpr_at_1pct_fpr"] == {"mean": pytest.approx(0.3), "std": pytest.approx(np.sqrt(0.02)),
+                                    "min": 0.2, "max": 0.4, "splits": 2}
+    near, far = a["roc_auc_per_range"]["0-10"], a["roc_auc_per_range"]["10-20"]
+    assert near == {"mean": pytest.approx(0.75), "std": pytest.approx(np.std([0.6, 0.9], ddof=1)),
+                    "splits": 2, "positives_mean": 1.0, "n_mean": 4.0}
+    assert far == {"mean": 0.7, "std": None, "splits": 1, "positives_mean": 5.0, "n_mean": 26.0}
+    assert "bootstrap_95" not in a["roc_auc"]
+    assert aggregate(per, np.array([[0.5, np.nan]]))["roc_auc"].get("bootstrap_95") is None
+    none = aggregate([split(None, None, None, 5, 0, None, None)])
+    assert none["roc_auc"] == {"mean": None, "std": None, "min": None, "max": None, "splits": 0}
