@@ -40,10 +40,6 @@ class VoxelGrid:
     origin: np.ndarray
     voxel_m: float
 
-    @property
-    def center(self) -> np.ndarray:
-        return self.origin + np.array(self.values.shape) * self.voxel_m / 2
-
 
 @dataclass(frozen=True)
 class Match:

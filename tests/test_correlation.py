@@ -89,6 +89,39 @@ def test_template_learns_only_from_confident_matches():
     assert new[0, 0, 0] == pytest.approx(0.75) and new[1, 1, 1] == pytest.approx(0.25)
 
 
+def test_a_match_exactly_at_the_update_threshold_teaches_the_template():
+    """'Similarity from which the template learns': the threshold itself is confident."""
+    cf = corr.CorrelationFilter(update_threshold=0.75, update_rate=0.5)
+    t = np.zeros((2, 2, 2))
+    t[0, 0, 0] = 1.0
+    w = np.zeros((2, 2, 2))
+    w[1, 1, 1] = 2.0
+    new = cf.updated(t, corr.Match(np.zeros(3), 0.75, 0.9, w))
+    assert new[0, 0, 0] == pytest.approx(0.5) and new[1, 1, 1] == pytest.approx(0.5)
+    assert cf.updated(t, corr.Match(np.zeros(3), 0.9, 0.9, np.zeros((2, 2, 2)))) is t  # an empty window
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_peaks_suppress_a_cube_of_min_separation_about_each_peak(axis):
+    """Along each axis, a lower peak within ``min_separation`` voxels of a higher one is not a peak
+    of its own (on either side); one just beyond is; the response's own maximum comes first."""
+    r = np.zeros((20, 20, 20))
+
+    def at(offset):
+        i = [10, 10, 10]
+        i[axis] += offset
+        return tuple(i)
+
+    r[at(0)] = 1.0
+    r[at(3)] = 0.9   # within 3: suppressed
+    r[at(-3)] = 0.85  # within 3, on the low side: suppressed
+    r[at(4)] = 0.8   # just beyond: a peak
+    r[at(-7)] = 0.7  # far: a peak
+    assert corr.peaks(r, 5, 3) == [at(0), at(4), at(-7)]
+    assert corr.peaks(r, 2, 3) == [at(0), at(4)]  # k bounds the count
+    assert corr.peaks(np.zeros((4, 4, 4)), 3, 1) == []  # nothing above 0: no peak
+
+
 def test_subvoxel_peak_locates_a_drone_to_a_third_of_a_voxel():
     errors = []
     for seed in range(10):
