@@ -87,3 +87,23 @@ def test_smooth_equals_scipy_gaussian_filter():
         want = gaussian_filter(grids[i].astype(np.float64), s, mode="constant", truncate=3.0)
         got = smooth(grids[i:i + 1].copy(), np.array([s]))[0]
         np.testing.assert_allclose(got, want / want.max(), rtol=1e-5, atol=1e-6)
+
+
+def test_the_blur_matrix_is_scipys_gaussian_filter1d_at_every_quantised_sigma():
+    """Every σ that :func:`smooth` can use (multiples of 0.05 voxels, up to 4), against SciPy's
+    ``gaussian_filter1d`` on an impulse at each position and on a random signal: the kernel's
+    truncation radius ``int(3 σ + 0.5)`` is SciPy's, so near-integer radii cannot differ."""
+    from scipy.ndimage import gaussian_filter1d
+
+    from skyscan.methods.voxels import gaussian_matrix
+
+    n = 16
+    signal = np.random.default_rng(7).random(n)
+    for level in range(1, 81):
+        s = level * 0.05
+        k = gaussian_matrix(n, s).astype(np.float64)
+        want = np.stack([gaussian_filter1d(np.eye(n)[i], s, mode="constant", truncate=3.0) for i in range(n)])
+        np.testing.assert_allclose(k, want, rtol=1e-6, atol=1e-7, err_msg=f"sigma {s}")
+        np.testing.assert_allclose(signal @ k, gaussian_filter1d(signal, s, mode="constant", truncate=3.0),
+                                   rtol=1e-6, atol=1e-7, err_msg=f"sigma {s}")
+    assert rasterise(np.zeros((1, 3)), np.full(3, -0.5), 1.0, (2, 2, 2)).shape == (1, 2, 2, 2)  # one grid
