@@ -27,6 +27,10 @@ def test_scores_by_hand():
 
 def test_hanley_mcneil_matches_the_reference_figure():
     assert hanley_mcneil_se(0.99, 100, 900) == pytest.approx(0.007, abs=0.001)
+    # by hand, AUC 0.8 with 10 positives and 20 negatives: Q1 = 0.8 / 1.2 = 2/3, Q2 = 1.28 / 1.8;
+    # var = (0.16 + 9 (2/3 - 0.64) + 19 (1.28 / 1.8 - 0.64)) / 200 = 1.751111 / 200
+    assert hanley_mcneil_se(0.8, 10, 20) == pytest.approx(np.sqrt(1.7511111111 / 200), rel=1e-9)
+    assert hanley_mcneil_se(1.0, 5, 5) == 0.0  # Q1 = Q2 = 1: every term vanishes
 
 
 def test_bootstrap_and_aggregate():

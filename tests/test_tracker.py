@@ -145,6 +145,10 @@ def test_lifecycle_rules_by_hand():
     assert lc.confirms([True, False, True]) and not lc.confirms([True, False])
     assert lc.drops_tentative([False, False]) and not lc.drops_tentative([True, False])
     assert lc.drops_coasting(1.01) and not lc.drops_coasting(1.0)
+    # past its window a track counts only the hits inside it: 1 of 2 there, however many come later
+    assert lc.drops_tentative([True, False, False]) and lc.drops_tentative([True, False, False, True, True])
+    assert not lc.confirms([True, False, False, True, True])
+    assert not lc.drops_tentative([True, False, True, False])
     with pytest.raises(ValueError, match="confirm_hits"):
         Lifecycle(confirm_hits=4, confirm_window=3)
 
