@@ -151,6 +151,9 @@ def test_lifecycle_rules_by_hand():
     assert not lc.drops_tentative([True, False, True, False])
     with pytest.raises(ValueError, match="confirm_hits"):
         Lifecycle(confirm_hits=4, confirm_window=3)
+    assert Lifecycle(max_coast_s=0.0).drops_coasting(0.1)  # no coasting at all is a valid choice
+    with pytest.raises(ValueError, match="max_coast_s must be >= 0"):
+        Lifecycle(max_coast_s=-0.1)
 
 
 def test_frames_out_of_order_are_refused():
