@@ -92,3 +92,40 @@ def test_outcomes_against_a_point_by_point_count():
             centre = np.asarray(xyz, float)[sorted(pts)].mean(axis=0)
             assert o.range_m[k] == pytest.approx(np.linalg.norm(centre))
         assert len(o.false_clusters) == len(set(range(int(clu.max(initial=-1)) + 1)) - matched_clusters)
+
+
+def test_false_clusters_classes_ranges_and_rates_by_hand():
+    """A frame without ground points (so instance index 0 is an object):
+    instance 1 (drone, 5 pts at 5 m) split 2 / 2 / 1 over clusters 0, 1, 2  -> over
+    instance 2 (tree, 2 pts at 40 m) exactly cluster 3                       -> matched, IoU 1
+    instance 3 (cube, 3 pts at 25 m): 1 point alone in cluster 4, 2 noise    -> over (1 of 3)
+    instance 4 (drone, 2 pts at 60 m): noise                                 -> missed
+    Unmatched clusters: 0, 1, 2 (drone's, at 5 m; cluster 2 holds one point) and 4 (cube's, 25 m)."""
+    inst = np.array([1] * 5 + [2] * 2 + [3] * 3 + [4] * 2)
+    cls = np.array([1] * 5 + [2] * 2 + [3] * 3 + [1] * 2)
+    clu = np.array([0, 0, 1, 1, 2, 3, 3, 4, -1, -1, -1, -1])
+    xyz = np.zeros((len(inst), 3))
+    xyz[:, 0] = np.select([inst == 1, inst == 2, inst == 3], [5.0, 40.0, 25.0], 60.0)
+    o = match_instances(clu, inst, cls, xyz)
+    np.testing.assert_array_equal(o.outcome, [2, 0, 2, 3])
+    np.testing.assert_array_equal(o.false_clusters, [1, 1, 1, 3])  # clusters 0, 1, 2, 4 in order
+    np.testing.assert_allclose(o.false_range_m, [5, 5, 5, 25])  # one-point clusters too
+    s = summarise(o, {1: "drone", 3: "cube"}, range_bins=(0, 10, 30, 100))
+    a = s["all"]
+    assert (a["instances"], a["matched"], a["under"], a["over"], a["missed"], a["false_clusters"]) == (4, 1, 0, 2, 1, 4)
+    assert (a["under_rate"], a["over_rate"], a["missed_rate"]) == (0.0, 0.5, 0.25)
+    # PQ = RQ = 1 / (1 + 4/2 + 3/2) = 2/9, SQ = 1
+    assert a["pq"] == pytest.approx(2 / 9) and a["rq"] == pytest.approx(2 / 9) and a["sq"] == 1.0
+    per = s["per_range"]
+    assert [per[b]["false_clusters"] for b in ("0-10", "10-30", "30-100")] == [3, 1, 0]
+    assert [per[b]["instances"] for b in ("0-10", "10-30", "30-100")] == [1, 1, 2]
+    assert s["per_class"]["drone"]["false_clusters"] == 3 and s["per_class"]["cube"]["false_clusters"] == 1
+    assert list(summarise(o, {})["per_range"]) == ["0-10", "10-20", "20-30", "30-50", "50-120"]
+
+
+def test_a_frame_without_points_has_no_instances():
+    empty = np.zeros(0, np.int64)
+    o = match_instances(empty, empty, empty, np.zeros((0, 3)))
+    assert len(o.outcome) == 0 and len(o.false_clusters) == 0
+    a = summarise(o, {})["all"]
+    assert a["instances"] == 0 and a["false_clusters"] == 0 and a["pq"] is None and a["under_rate"] is None
