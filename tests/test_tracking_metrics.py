@@ -176,6 +176,34 @@ def test_a_drone_never_tracked_has_its_whole_time_as_gap_and_tid():
     assert m["coverage"] == 0.0
     assert m["longest_gap_s"] == pytest.approx(0.5) and m["mean_tid_s"] == pytest.approx(0.5)
     assert np.isnan(m["rmse_m"]) and m["mota"] == pytest.approx(-1.0)
+    assert m["fragmentations"] == 0 and m["occlusions"] == 0  # nothing to fragment, nothing kept
+
+
+
+def test_an_occlusion_entered_untracked_is_not_counted():
+    """Tracked at frames 0-1, lost while still visible at frame 2, hidden at frame 3, tracked
+    again after: there was no id to keep going into the occlusion."""
+    frames = [_frame(k * DT_NS, {1: _line(k)}, {} if k in (2, 3) else {5: _line(k)},
+                     hidden={1} if k == 3 else ()) for k in range(6)]
+    m = summarize(evaluate_sequence(frames))
+    assert m["fragmentations"] == 1
+    assert m["occlusions"] == 0 and np.isnan(m["same_id_after_occlusion"])
+    # nor one that lasts to the end of the sequence: there is no after to judge
+    frames = [_frame(k * DT_NS, {1: _line(k)}, {} if k >= 3 else {5: _line(k)},
+                     hidden={1} if k >= 3 else ()) for k in range(5)]
+    assert summarize(evaluate_sequence(frames))["occlusions"] == 0
+
+
+def test_same_id_after_an_occlusion_compares_with_the_id_just_before_it():
+    """The drone is handed from track 8 to track 9 at frame 3, hidden at frames 4-5, and track 9
+    has it again after: the id it went in with is kept (an occlusion kept), though not 8's."""
+    frames = []
+    for k in range(8):
+        pred = {} if k in (4, 5) else {8 if k < 3 else 9: (k + 0.2, 0.0, 5.0)}
+        frames.append(_frame(k * DT_NS, {1: _line(k)}, pred, hidden={1} if k in (4, 5) else ()))
+    m = summarize(evaluate_sequence(frames))
+    assert m["id_switches"] == 1 and m["fragmentations"] == 1
+    assert m["occlusions"] == 1 and m["same_id_after_occlusion"] == 1.0
 
 
 def test_bad_input_is_refused():
