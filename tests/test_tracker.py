@@ -178,3 +178,51 @@ def test_a_lookalike_outside_the_gate_is_not_taken():
         if k >= 10:  # (as it coasts its gate widens, and two frames later it would take B)
             assert [t.status for t in tracks] == ["coasting"]
             assert abs(tracks[0].position[1]) < 0.3
+
+
+def _one_drone(rng, pos, offsets):
+    """World points of one drone at ``pos`` and a detection at its centroid plus each offset."""
+    d = _quad(rng, pos)
+    c = d.mean(0)
+    return d, Detected(np.array([c + o for o in offsets]), np.full(len(offsets), 0.9),
+                       tuple(d for _ in offsets))
+
+
+@pytest.mark.parametrize("sigma", [0.15, 0.3])
+def test_a_new_track_starts_at_its_detection_with_the_measurement_noise(sigma):
+    """Birth: the position measured, with covariance sigma^2 per axis; velocity 0 with the
+    filter's initial speed spread (NCV: 5 m/s per axis)."""
+    pts, det = _one_drone(np.random.default_rng(1), [8.0, 0.0, 5.0], [np.zeros(3)])
+    tr = Tracker(NCVFilter(init_speed_sigma=5.0), CorrelationFilter(), Lifecycle(3, 5),
+                 measurement_sigma_m=sigma)
+    (t,) = tr.step(0, pts, det)
+    assert t.status == "tentative" and t.track_id == 1 and t.score == pytest.approx(0.9)
+    np.testing.assert_array_equal(t.position, det.centers[0])
+    np.testing.assert_array_equal(t.velocity, np.zeros(3))
+    np.testing.assert_allclose(t.covariance, np.diag([sigma ** 2] * 3 + [25.0] * 3), rtol=1e-12)
+
+
+def test_the_no_motion_model_reports_its_fixed_spreads():
+    """The correlation-only ablation: position spread position_sigma_m, velocity 0 with spread
+    velocity_sigma, whatever the measurement noise; predicting leaves the state as it is."""
+    nm = NoMotion(position_sigma_m=0.2, velocity_sigma=3.0)
+    s = nm.initiate(np.array([1.0, 2.0, 3.0]), np.eye(3) * 0.01)
+    np.testing.assert_allclose(s.P, np.diag([0.04] * 3 + [9.0] * 3), rtol=1e-12)
+    np.testing.assert_array_equal(s.x, [1, 2, 3, 0, 0, 0])
+    assert nm.predict(s, 0.5) is s
+    moved, _ = nm.update(s, np.array([1.5, 2.0, 3.0]), np.eye(3) * 0.01)
+    np.testing.assert_array_equal(moved.x, [1.5, 2, 3, 0, 0, 0])  # it jumps to the match
+
+
+def test_two_confirmed_tracks_on_one_drone_become_the_older_one():
+    """Two detections 0.3 m apart on one drone (a split cluster) start two tracks; both confirm at
+    frame 2 (3 of 5), closer than merge_m (0.6 m): the younger is dropped, the older id stays."""
+    rng = np.random.default_rng(2)
+    tr = _tracker(NCVFilter())
+    out = []
+    for k in range(4):
+        pts, det = _one_drone(rng, [8.0, 0.0, 5.0], [np.zeros(3), np.array([0.3, 0.0, 0.0])])
+        out.append(tr.step(k * DT_NS, pts, det))
+    assert [(t.track_id, t.status) for t in out[1]] == [(1, "tentative"), (2, "tentative")]
+    assert [(t.track_id, t.status) for t in out[2]] == [(1, "confirmed")]
+    assert [t.track_id for t in out[3] if t.status != "tentative"] == [1]
