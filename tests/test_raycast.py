@@ -171,3 +171,43 @@ def test_moving_objects_cast_as_if_every_ray_of_their_steps_were_tested(monkeypa
             moving = [class_by_name(n).id for n in ("drone", "bird", "balloon")]
             moving_points += int(np.isin(fa.points.class_id, moving).sum())
     assert moving_points > 100
+
+
+def test_face_normals_are_numpys_unit_cross_products():
+    """The incidence angle (and with it the detection probability and intensity) comes from each
+    face's normal: e1 x e2, unit length, for a tree's leaves and a drone's parts alike."""
+    from skyscan.generators.meshes import drone, tree
+
+    rng = np.random.default_rng(5)
+    for mesh in (tree(rng, 6.0, 2.0, 40.0), drone(rng, 0.6)):
+        got = raycast.EmbreeMesh(mesh).normals
+        tri = mesh.vertices[mesh.faces]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        want = n / np.linalg.norm(n, axis=1, keepdims=True)
+        assert got.dtype == np.float32 and got.shape == (len(mesh.faces), 3)
+        np.testing.assert_allclose(got, want, atol=2e-6)
+
+
+def test_the_ground_is_hit_where_each_downward_ray_meets_z_0():
+    """The analytic ground, checked ray by ray for a low, tilted mount whose nearest ground
+    returns are within a metre: t = h / -dz for every ray that points down and meets the
+    ground before max_t, incidence cosine -dz; nothing for the others."""
+    from skyscan.generators.sensors import sensor_model, sweep_rays
+    from skyscan.rotations import matrix_from_rotvec
+
+    rays = sweep_rays(sensor_model("vlp16"), 10.0)
+    pose = np.eye(4)
+    pose[:3, :3] = matrix_from_rotvec([0.0, np.radians(40.0), 0.0])  # nose down 40 degrees (about y)
+    pose[2, 3] = 0.4
+    sweep = raycast.SweepGeometry.from_pose(rays, pose)
+    hits = raycast.Hits.empty(len(sweep.cast_directions))
+    raycast.cast_ground(hits, sweep, 30.0)
+    d = sweep.cast_directions.astype(np.float64)
+    want_t = np.where(d[:, 2] < 0, 0.4 / np.maximum(-d[:, 2], 1e-300), np.inf)
+    want_t[want_t >= 30.0] = np.inf
+    assert (want_t < 1.0).any() and np.isinf(want_t).any()  # near hits and misses both present
+    np.testing.assert_array_equal(np.isfinite(hits.t), np.isfinite(want_t))
+    hit = np.isfinite(want_t)
+    np.testing.assert_allclose(hits.t[hit], want_t[hit], rtol=1e-6)
+    np.testing.assert_allclose(hits.cos_incidence[hit], -d[hit, 2], rtol=1e-6)
+    assert (hits.class_id[hit] == raycast.GROUND_CLASS).all() and (hits.track_id == 0).all()
