@@ -44,6 +44,9 @@ def test_when_the_strongest_is_the_last_the_second_strongest_is_reported():
     e = _echoes([10.0, 12.0, 15.0], [0.1, 0.2, 0.6], dual=True)
     assert e.t.tolist() == pytest.approx([15.0, 12.0]) and e.return_id.tolist() == [0, 1]
     one = _echoes([10.0, INF, INF], [0.3, 0.0, 0.0], dual=True)  # a single echo: one return
+    # three echoes, the strongest first: the second return is the last (15 m), not the middle one
+    e = _echoes([12.0, 10.0, 15.0], [0.1, 0.6, 0.2], dual=True)
+    assert e.t.tolist() == pytest.approx([10.0, 15.0]) and e.track_id.tolist() == [2, 3]
     assert one.t.tolist() == [10.0] and one.return_id.tolist() == [0]
 
 
