@@ -213,3 +213,40 @@ def test_bad_input_is_refused():
     frames = [_frame(0, {1: _line(0)}, {}), _frame(0, {1: _line(1)}, {})]
     with pytest.raises(ValueError, match="increase"):
         evaluate_sequence(frames)
+
+
+def _agrees_with_trackeval(frames, threshold_m=1.0):
+    ours = summarize(evaluate_sequence(frames, threshold_m))
+    ref = _trackeval(frames, threshold_m)
+    assert ours["mota"] == pytest.approx(ref["MOTA"]) and ours["idf1"] == pytest.approx(ref["IDF1"])
+    assert ours["hota"] == pytest.approx(float(np.mean(ref["HOTA"])))
+    return ours
+
+
+def test_matches_exactly_at_the_threshold_count_as_trackeval_counts_them():
+    """A track exactly 1 m off (similarity 0.5: CLEAR's and IDF1's threshold, and HOTA's alpha
+    0.5) is a match, as in TrackEval; 1.5 m off is a miss and a false track."""
+    offsets = [1.0, 0.5, 1.0, 0.0, 1.5, 1.0]
+    frames = [_frame(k * DT_NS, {1: _line(k)}, {4: (k + off, 0.0, 5.0)}) for k, off in enumerate(offsets)]
+    ours = _agrees_with_trackeval(frames)
+    assert ours["mota"] == pytest.approx((5 - 1) / 6) and ours["idf1"] == pytest.approx(2 * 5 / 12)
+    assert ours["motp_m"] == pytest.approx((1.0 + 0.5 + 1.0 + 0.0 + 1.0) / 5)
+
+
+def test_a_wider_threshold_scales_the_similarity():
+    """similarity = max(0, 1 - d / (2 threshold)): at a 2 m threshold a track 1.5 m off is a match
+    (similarity 0.625) and its distance is reported as it is."""
+    sim = mot.similarity(np.zeros((1, 3)), np.array([[1.5, 0.0, 0.0], [3.0, 0.0, 0.0], [5.0, 0.0, 0.0]]), 2.0)
+    np.testing.assert_allclose(sim, [[0.625, 0.25, 0.0]])
+    frames = [_frame(k * DT_NS, {1: _line(k)}, {4: (k + 1.5, 0.0, 5.0)}) for k in range(4)]
+    wide = _agrees_with_trackeval(frames, threshold_m=2.0)
+    assert wide["mota"] == 1.0 and wide["motp_m"] == pytest.approx(1.5) and wide["idf1"] == 1.0
+    assert summarize(evaluate_sequence(frames))["mota"] == -1.0  # at 1 m: 4 misses, 4 false tracks
+
+
+def test_one_detection_in_all_and_no_tracks_at_all_agree_with_trackeval():
+    one = [_frame(0, {1: _line(0)}, {4: _line(0)}), _frame(DT_NS, {}, {})]
+    assert _agrees_with_trackeval(one)["hota"] == pytest.approx(1.0)
+    none = [_frame(k * DT_NS, {1: _line(k)}, {}) for k in range(3)]
+    m = _agrees_with_trackeval(none)
+    assert m["idf1"] == 0.0 and m["hota"] == 0.0 and m["mota"] == 0.0
