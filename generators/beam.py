@@ -14,7 +14,8 @@ def footprint_pattern(subrays: int, divergence_rad: float) -> tuple[np.ndarray, 
     """Where a beam's sub-rays lie in its footprint, and their share of its energy.
 
     A Vogel (sunflower) spiral over the footprint disc, whose edge is the beam's 1/e^2 radius
-    (half the full-angle ``divergence_rad``); one sub-ray is the beam's axis.
+    (half the full-angle ``divergence_rad``); with ``subrays`` <= 1, the one sub-ray is the beam's
+    axis (the spiral's innermost sub-ray lies off it, at sqrt(1 / 2K) of the radius).
 
     Returns
     -------
