@@ -93,6 +93,27 @@ def test_coordinated_turn_by_hand():
     assert np.allclose(x, [1, 1, 0.5 * np.pi / 2, 0, 1, 0.5, 1.0])
     straight = ukf.coordinated_turn(np.array([0, 0, 0, 1.0, 2.0, 0, 0.0]), 2.0)
     assert np.allclose(straight[:3], [2, 4, 0])
+    # at 0.5 rad/s the radius is 2 m: a quarter turn takes pi s and ends at (2, 2), heading +y
+    slow = ukf.coordinated_turn(np.array([0, 0, 1.0, 1.0, 0, -0.5, 0.5]), np.pi)
+    assert np.allclose(slow, [2, 2, 1 - 0.5 * np.pi, 0, 1, -0.5, 0.5])
+    climbing = ukf.coordinated_turn(np.array([1.0, 2.0, 3.0, 1.0, 2.0, 0.5, 0.0]), 2.0)
+    assert np.allclose(climbing, [3, 6, 4, 1, 2, 0.5, 0])
+
+
+def test_cv_and_ca_transitions_by_hand_and_cv_noise_against_filterpy():
+    """The IMM's two models in the 9-state (p, v, a) layout: CV carries no acceleration (its F
+    zeroes it, its Q has none); CA integrates it. The filterpy comparisons below use these matrices
+    as given, so they are held here against hand values and filterpy's white-noise model."""
+    dt = 0.5
+    x = np.array([1.0, 2.0, 3.0, 10.0, 20.0, 30.0, 4.0, -2.0, 6.0])  # p, v, a
+    F, Q = imm.cv_matrices(dt, 2.5)
+    np.testing.assert_allclose(F @ x, [6, 12, 18, 10, 20, 30, 0, 0, 0])
+    q = np.zeros((3, 3))
+    q[:2, :2] = Q_continuous_white_noise(dim=2, dt=dt, spectral_density=2.5)
+    np.testing.assert_allclose(Q, _per_axis_to_ours([q] * 3, 3))
+    F, _ = imm.ca_matrices(dt, 7.0)
+    # p + v dt + a dt^2 / 2, v + a dt, a
+    np.testing.assert_allclose(F @ x, [6.5, 11.75, 18.75, 12, 19, 33, 4, -2, 6])
 
 
 def test_ca_matrices_match_filterpy_white_noise_model():
