@@ -97,3 +97,14 @@ def test_aggregate_by_hand_with_missing_scores_and_range_bins():
     assert aggregate(per, np.array([[0.5, np.nan]]))["roc_auc"].get("bootstrap_95") is None
     none = aggregate([split(None, None, None, 5, 0, None, None)])
     assert none["roc_auc"] == {"mean": None, "std": None, "min": None, "max": None, "splits": 0}
+
+
+def test_tpr_at_one_percent_fpr_allows_two_of_200_negatives_above():
+    """200 negatives, 10 positives, ranked: 2 negatives, 4 positives, 1 negative, 6 positives, the
+    other 197 negatives. At most 1 % false positives is 2 negatives above the cut: TPR 4/10 (the
+    next negative would make 1.5 %, and then all 10 are found)."""
+    s = np.concatenate([[1.0, 0.99], [0.98, 0.97, 0.96, 0.95], [0.94], np.linspace(0.93, 0.88, 6),
+                        np.linspace(0.5, 0.0, 197)])
+    y = np.concatenate([[0, 0], [1] * 4, [0], [1] * 6, [0] * 197])
+    assert scores(y, s)["tpr_at_1pct_fpr"] == pytest.approx(0.4)
+    assert tpr_at_fpr(y, s, 0.015) == 1.0 and tpr_at_fpr(y, s) == pytest.approx(0.4)

@@ -24,10 +24,17 @@ def test_output_summary_by_hand():
     assert got["tracks"] == 3                                           # 1 and 2 in a, 7 in b
     assert got["track_length_mean_s"] == pytest.approx((0.1 + 0.1 + 0.0) / 3)
     assert got["track_length_max_s"] == pytest.approx(0.1)
+    assert output_summary(scores, tracks, times) == got  # 0.5 is the default threshold
+    with pytest.raises(ValueError):  # a sequence's frames and its times must pair up
+        output_summary(scores, [tracks[0][:2], tracks[1]], times)
+    with pytest.raises(ValueError):  # and so must the sequences
+        output_summary(scores, tracks, times[:1])
 
 
 def test_no_tracks_and_no_frames():
-    assert output_summary([], [], [])["detections_per_frame"] == 0.0
+    assert output_summary([], [], []) == {"frames": 0.0, "detections_per_frame": 0.0,
+                                          "drone_detections_per_frame": 0.0, "tracks": 0.0,
+                                          "track_length_mean_s": 0.0, "track_length_max_s": 0.0}
     assert output_summary([np.array([0.2])], [[np.array([], np.int64)]], [np.array([0])])["tracks"] == 0
 
 

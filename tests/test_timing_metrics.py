@@ -29,8 +29,26 @@ def test_every_metric_is_declared():
         assert spec.direction in ("higher", "lower") and spec.unit
     assert TIMING_METRICS["fps"].direction == "higher"
     assert spec_of("track_p95_ms").direction == "lower"
+    # a stage's own name may hold underscores: the statistic is the second part from the end
+    p50, p95 = spec_of("match_templates_p50_ms"), spec_of("track_p95_ms")
+    assert (p50.name, p50.unit) == ("match_templates_p50_ms", "ms")
+    assert p50.description == "median wall time of stage 'match_templates'"
+    assert p95.description == "95th percentile wall time of stage 'track'"
     with pytest.raises(KeyError):
         spec_of("track_p99_ms")
+
+
+def test_one_frame_zero_times_and_a_1_hz_sensor():
+    """A single frame is its own percentile; a frame timed 0 s (a coarse clock) is valid; the
+    slowest sensors the generator models turn at 1 Hz."""
+    one = timing_summary(np.array([0.1]), {"track": np.array([0.04])}, 1.0)
+    assert one["frame_p50_ms"] == pytest.approx(100.0) and one["track_p95_ms"] == pytest.approx(40.0)
+    assert one["realtime_factor"] == pytest.approx(10.0)
+    out = timing_summary(np.array([0.0, 0.1]), {"s": np.array([0.0, 0.01])}, 10.0)
+    assert out["fps"] == pytest.approx(20.0) and out["frame_p50_ms"] == pytest.approx(50.0)
+    # stages' medians interpolate too: between 10 and 20 ms
+    mid = timing_summary(np.full(4, 0.05), {"s": np.array([0.0, 0.01, 0.02, 0.04])}, 10.0)
+    assert mid["s_p50_ms"] == pytest.approx(15.0)
 
 
 def test_bad_input():
