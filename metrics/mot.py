@@ -113,11 +113,28 @@ class HotaCounts:
         return HotaCounts(*(np.sum([getattr(p, f) for p in parts], axis=0)
                             for f in ("tp", "fn", "fp", "ass_sum", "loc_sum")))
 
+    def _det_a(self) -> np.ndarray:
+        return self.tp / np.maximum(1, self.tp + self.fn + self.fp)
+
+    def _ass_a(self) -> np.ndarray:
+        return self.ass_sum / np.maximum(1, self.tp)
+
     def hota(self) -> float:
         """HOTA averaged over the alphas: sqrt(DetA · AssA) per alpha, then the mean."""
-        det_a = self.tp / np.maximum(1, self.tp + self.fn + self.fp)
-        ass_a = self.ass_sum / np.maximum(1, self.tp)
-        return float(np.mean(np.sqrt(det_a * ass_a)))
+        return float(np.mean(np.sqrt(self._det_a() * self._ass_a())))
+
+    def det_a(self) -> float:
+        """Detection accuracy TP / (TP + FN + FP), mean over the alphas."""
+        return float(np.mean(self._det_a()))
+
+    def ass_a(self) -> float:
+        """Association accuracy of the matches, mean over the alphas."""
+        return float(np.mean(self._ass_a()))
+
+    def loc_a(self) -> float:
+        """Localisation accuracy, the mean similarity of the matches, mean over the alphas (as
+        TrackEval: 1e-10 / 1e-10 = 1 where an alpha has no match)."""
+        return float(np.mean(np.maximum(1e-10, self.loc_sum) / np.maximum(1e-10, self.tp)))
 
 
 def hota_counts(gt_ids: Sequence[np.ndarray], gt_pos: Sequence[np.ndarray],

@@ -84,6 +84,9 @@ METRICS: dict[str, tuple[str, str, str]] = {
     "motp_m": ("lower", "m", "summed match distance / matches"),
     "idf1": ("higher", "1", "2 IDTP / (GT + predictions), from summed counts"),
     "hota": ("higher", "1", "TrackEval's combination of summed counts, mean over alphas"),
+    "hota_det_a": ("higher", "1", "HOTA's detection accuracy, summed counts, mean over alphas"),
+    "hota_ass_a": ("higher", "1", "HOTA's association accuracy, summed counts, mean over alphas"),
+    "hota_loc_a": ("higher", "1", "HOTA's localisation accuracy, summed counts, mean over alphas"),
 }
 
 
@@ -217,4 +220,7 @@ def summarize(scores: SequenceScores | Sequence[SequenceScores]) -> dict[str, fl
         "motp_m": s.distance_sum / s.tp if s.tp else nan,
         "idf1": 2 * s.idtp / max(1, s.gt_count + s.pred_count),
         "hota": s.hota.hota() if s.hota is not None else nan,
+        "hota_det_a": s.hota.det_a() if s.hota is not None else nan,
+        "hota_ass_a": s.hota.ass_a() if s.hota is not None else nan,
+        "hota_loc_a": s.hota.loc_a() if s.hota is not None else nan,
     }

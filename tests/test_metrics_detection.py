@@ -95,6 +95,8 @@ def test_aggregate_by_hand_with_missing_scores_and_range_bins():
     assert far == {"mean": 0.7, "std": None, "splits": 1, "positives_mean": 5.0, "n_mean": 26.0}
     assert "bootstrap_95" not in a["roc_auc"]
     assert aggregate(per, np.array([[0.5, np.nan]]))["roc_auc"].get("bootstrap_95") is None
+    one = aggregate(per[:1])  # one split: no spread to speak of
+    assert one["roc_auc"]["std"] is None and one["roc_auc_per_range"]["0-10"]["std"] is None
     none = aggregate([split(None, None, None, 5, 0, None, None)])
     assert none["roc_auc"] == {"mean": None, "std": None, "min": None, "max": None, "splits": 0}
 

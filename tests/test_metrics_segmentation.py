@@ -129,3 +129,37 @@ def test_a_frame_without_points_has_no_instances():
     assert len(o.outcome) == 0 and len(o.false_clusters) == 0
     a = summarise(o, {})["all"]
     assert a["instances"] == 0 and a["false_clusters"] == 0 and a["pq"] is None and a["under_rate"] is None
+
+
+def test_segmentation_quality_bin_edges_and_point_floor_by_hand():
+    """Drone 1 (4 points, exactly 10 m) and drone 2 (3 points, 9.5 m) are matched at IoU 4/5 and
+    3/5 (their clusters hold 1 and 2 ground points too): SQ is the mean, 0.7. A lone ground point
+    exactly 30 m away is a false cluster. Bins are half-open [lo, hi); min_points keeps instances
+    with at least that many points."""
+    inst = np.array([1] * 4 + [2] * 3 + [0] * 4)
+    cls = np.array([1] * 7 + [9] * 4)
+    clu = np.array([0, 0, 0, 0, 1, 1, 1, 0, 1, 1, 2])
+    xyz = np.zeros((len(inst), 3))
+    xyz[:, 0] = [10.0] * 4 + [9.5] * 3 + [10.0, 9.5, 9.5, 30.0]
+    o = match_instances(clu, inst, cls, xyz)
+    np.testing.assert_array_equal(o.outcome, [0, 0])
+    np.testing.assert_allclose(o.iou, [0.8, 0.6])
+    np.testing.assert_array_equal(o.false_clusters, [0])
+    np.testing.assert_allclose(o.false_range_m, [30.0])
+    s = summarise(o, {1: "drone"}, range_bins=(0, 10, 30, 50))
+    assert [s["per_range"][b]["instances"] for b in ("0-10", "10-30", "30-50")] == [1, 1, 0]
+    assert [s["per_range"][b]["false_clusters"] for b in ("0-10", "10-30", "30-50")] == [0, 0, 1]
+    assert s["all"]["sq"] == pytest.approx(0.7) and s["all"]["pq"] == pytest.approx(1.4 / 2.5)
+    assert summarise(o, {}, min_points=3)["all"]["instances"] == 2
+    assert summarise(o, {}, min_points=4)["all"]["instances"] == 1
+    empty = InstanceOutcomes.concat([])
+    assert len(empty.outcome) == 0 and len(empty.false_clusters) == 0
+
+
+def test_ground_scores_with_as_many_false_as_true():
+    s = ground_scores(np.array([1, 1, 1, 0], bool), np.array([1, 0, 0, 1], bool))
+    assert (s["tp"], s["fp"], s["fn"]) == (1, 2, 1)
+    assert s["precision"] == pytest.approx(1 / 3) and s["recall"] == pytest.approx(0.5)
+    even = ground_scores(np.array([1, 1, 0], bool), np.array([1, 0, 1], bool))  # tp = fp = fn = 1
+    assert even["precision"] == 0.5 and even["recall"] == 0.5
+    assert ground_scores(np.zeros(3, bool), np.zeros(3, bool))["precision"] is None

@@ -81,6 +81,8 @@ def test_mota_idf1_hota_match_trackeval(seed):
     assert ours["id_switches"] == ref["IDSW"]
     assert ours["idf1"] == pytest.approx(ref["IDF1"])
     assert ours["hota"] == pytest.approx(float(np.mean(ref["HOTA"])))
+    for part in ("DetA", "AssA", "LocA"):
+        assert ours[f"hota_{part.lower()[:3]}_a"] == pytest.approx(float(np.mean(ref[part])))
     # TrackEval's MOTP is a mean similarity; ours is the mean distance it stands for
     assert 1 - ours["motp_m"] / 2.0 == pytest.approx(ref["MOTP"])
     if all(len(f.pred_ids) for f in frames):
@@ -98,6 +100,8 @@ def test_sequences_combine_like_trackeval():
     clear = CLEAR({"PRINT_CONFIG": False}).combine_sequences(
         {i: {k: r[k] for k in r if k in CLEAR({"PRINT_CONFIG": False}).fields} for i, r in enumerate(refs)})
     assert ours["hota"] == pytest.approx(float(np.mean(hota["HOTA"])))
+    for part in ("DetA", "AssA", "LocA"):
+        assert ours[f"hota_{part.lower()[:3]}_a"] == pytest.approx(float(np.mean(hota[part])))
     assert ours["mota"] == pytest.approx(clear["MOTA"])
 
 
@@ -219,7 +223,8 @@ def _agrees_with_trackeval(frames, threshold_m=1.0):
     ours = summarize(evaluate_sequence(frames, threshold_m))
     ref = _trackeval(frames, threshold_m)
     assert ours["mota"] == pytest.approx(ref["MOTA"]) and ours["idf1"] == pytest.approx(ref["IDF1"])
-    assert ours["hota"] == pytest.approx(float(np.mean(ref["HOTA"])))
+    for ref_name, name in (("HOTA", "hota"), ("DetA", "hota_det_a"), ("AssA", "hota_ass_a"), ("LocA", "hota_loc_a")):
+        assert ours[name] == pytest.approx(float(np.mean(ref[ref_name]))), name
     return ours
 
 
@@ -250,3 +255,15 @@ def test_one_detection_in_all_and_no_tracks_at_all_agree_with_trackeval():
     none = [_frame(k * DT_NS, {1: _line(k)}, {}) for k in range(3)]
     m = _agrees_with_trackeval(none)
     assert m["idf1"] == 0.0 and m["hota"] == 0.0 and m["mota"] == 0.0
+
+
+def test_frames_with_only_tracks_or_only_drones_agree_with_trackeval():
+    """Frames where the drone is gone but a track is reported (false positives only), and frames
+    where a drone is there and no track (misses only): no match is possible in either."""
+    frames = []
+    for k in range(8):
+        gt = {} if k in (2, 3) else {1: _line(k)}
+        pred = {} if k in (5, 6) else {4: (k + 0.3, 0.0, 5.0)}
+        frames.append(_frame(k * DT_NS, gt, pred))
+    m = _agrees_with_trackeval(frames)
+    assert m["mota"] == pytest.approx((4 - 2) / 6)  # 4 TP, 2 FP (frames 2-3), 2 FN (frames 5-6)
