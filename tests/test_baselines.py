@@ -25,6 +25,15 @@ def test_features_by_hand():
     assert (f["sqrt_l1"], f["sqrt_l2"], f["sqrt_l3"]) == pytest.approx((1.0, 0.5, 0.0), abs=1e-9)
     assert f["linearity"] == pytest.approx(0.75) and f["planarity"] == pytest.approx(0.25)
     assert f["vertical_axis1"] == pytest.approx(0.0, abs=1e-9) and f["vertical_axis3"] == pytest.approx(1.0)
+    # a flat cluster's apparent area takes a 5 cm floor for its height: 4 / (2 x 0.05) x (r / 10 m)^2
+    assert f["points_per_m2_at_range"] == pytest.approx(4 / 0.1 * (np.hypot(10, 3) / 10) ** 2)
+    # the 8 corners of a 4 x 2 x 1 m box at (20, 0, 3): PCA variances 4, 1, 0.25
+    box = np.array([[20 + x, y, 3 + z] for x in (-2, 2) for y in (-1, 1) for z in (-0.5, 0.5)], float)
+    f = dict(zip(FEATURE_NAMES, cluster_features(ClusterBatch.from_labels(box, np.zeros(8, int)))[0]))
+    assert (f["sqrt_l1"], f["sqrt_l2"], f["sqrt_l3"]) == pytest.approx((2.0, 1.0, 0.5))
+    assert (f["linearity"], f["planarity"], f["scattering"]) == pytest.approx((3 / 4, 0.75 / 4, 0.25 / 4))
+    assert f["points_per_m2_at_range"] == pytest.approx(8 / (4 * 1) * (np.hypot(20, 3) / 10) ** 2)
+    assert cluster_features(ClusterBatch.from_labels(np.zeros((0, 3)), np.zeros(0, int))).shape == (0, len(FEATURE_NAMES))
 
 
 def test_features_are_gravity_aligned():
