@@ -73,3 +73,22 @@ def test_baseline_pipelines_learn_plates_from_columns(name, extra):
     assert (s[:, 0] > s[:, 1]).all()  # the plate (drone) outscores the column in every frame
     again = methods.create(name, radius=0.5, min_size=3, seed=2, **extra).fit(frames)
     np.testing.assert_array_equal(again.step(test[0]).detections.score, s[0])
+
+
+def test_cluster_batches_concatenate_with_their_clusters_renumbered():
+    """Two frames' batches become one: the second's clusters follow the first's (owners shifted by
+    the first's cluster count), every per-cluster array in order, and an empty list is an empty
+    batch."""
+    a = ClusterBatch.from_labels(np.array([[1.0, 0, 0], [3.0, 0, 0], [10.0, 0, 0]]), np.array([0, 0, 1]))
+    roll = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
+    b = ClusterBatch.from_labels(np.array([[0.0, 5, 0], [0.0, 7, 0]]), np.array([0, 0]), roll)
+    ab = ClusterBatch.concat([a, b])
+    assert len(ab) == 3
+    np.testing.assert_array_equal(ab.owner, [0, 0, 1, 2, 2])
+    np.testing.assert_array_equal(ab.num_points, [2, 1, 2])
+    np.testing.assert_allclose(ab.center, [[2, 0, 0], [10, 0, 0], [0, 6, 0]])
+    np.testing.assert_allclose(ab.extent, [[2, 0, 0], [0, 0, 0], [0, 2, 0]])
+    np.testing.assert_allclose(ab.range, [2, 10, 6])
+    np.testing.assert_array_equal(ab.rotation, [np.eye(3), np.eye(3), roll])
+    empty = ClusterBatch.concat([])
+    assert len(empty) == 0 and empty.points.shape == (0, 3)

@@ -108,3 +108,29 @@ def test_pipelines_are_deterministic_and_survive_empty_frames(trained_kf, tmp_pa
 def test_step_before_fit_is_an_error():
     with pytest.raises(TrackingError, match="before fit"):
         methods.create("rbnn-voxnet-kf").step(_flight(n=1)[0][0])
+
+
+def test_world_detections_move_every_clustered_point_and_each_cluster():
+    """The tracker works in the world frame: every point of a cluster (cluster 0 included), each
+    detection's centre and its own points, moved by the frame's pose; unclustered points dropped."""
+    from skyscan.methods.samples import ClusterBatch
+    from skyscan.methods.track_pipelines import world_detections
+
+    xyz = np.array([[1.0, 0, 0], [3.0, 0, 0], [0, 2.0, 0], [9.0, 9.0, 9.0]], np.float32)
+    clusters = np.array([0, 0, 1, -1])
+    pose = np.eye(4)
+    pose[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]  # yaw 90 degrees
+    pose[:3, 3] = [10.0, 0.0, 2.0]
+    n = len(xyz)
+    pts = Points(xyz=xyz, intensity=np.zeros(n, np.float32), ring=np.zeros(n, np.uint16),
+                 t_offset_ns=np.zeros(n, np.uint32), instance=np.zeros(n, np.uint32),
+                 class_id=np.zeros(n, np.uint8))
+    frame = Frame(0, pose, pts, ())
+    batch = ClusterBatch.from_labels(xyz, clusters)
+    points, det = world_detections(frame, clusters, batch, np.array([0.9, 0.2]))
+    np.testing.assert_allclose(points, [[10, 1, 2], [10, 3, 2], [8, 0, 2]])
+    np.testing.assert_allclose(det.centers, [[10, 2, 2], [8, 0, 2]])
+    np.testing.assert_allclose(det.scores, [0.9, 0.2])
+    assert len(det.points) == 2
+    np.testing.assert_allclose(det.points[0], [[10, 1, 2], [10, 3, 2]])
+    np.testing.assert_allclose(det.points[1], [[8, 0, 2]])
