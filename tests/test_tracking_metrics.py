@@ -267,3 +267,48 @@ def test_frames_with_only_tracks_or_only_drones_agree_with_trackeval():
         frames.append(_frame(k * DT_NS, gt, pred))
     m = _agrees_with_trackeval(frames)
     assert m["mota"] == pytest.approx((4 - 2) / 6)  # 4 TP, 2 FP (frames 2-3), 2 FN (frames 5-6)
+
+
+def _dropping(hidden_frames=range(4, 7)):
+    """A drone tracked by id 7, lost while hidden (``hidden_frames``), found again by id 7."""
+    return [_frame(k * DT_NS, {1: _line(k)}, {} if k in hidden_frames else {7: (k + 0.3, 0.0, 5.0)},
+                   hidden={1} if k in hidden_frames else ()) for k in range(10)]
+
+
+def _stuck():
+    """The canopy case: id 3 stays where it lost the drone, id 4 finds it again."""
+    frames = []
+    for k in range(10):
+        pred = {3: _line(k)} if k < 4 else {3: _line(3)} if k < 7 else {3: _line(3), 4: _line(k)}
+        frames.append(_frame(k * DT_NS, {1: _line(k)}, pred, hidden={1} if 4 <= k <= 5 else ()))
+    return frames
+
+
+def test_sequences_sum_their_counts_before_the_ratios():
+    """Summarising several sequences adds their counts first (an empty sum changes nothing), then
+    divides: coverage (0.7 + 0.8 + 0) s of 1 + 1 + 0.5 s; one of two occlusions kept (the untracked
+    drone has none); the longest gaps 0.3, 0.2 and 0.5 s."""
+    a, b = evaluate_sequence(_dropping()), evaluate_sequence(_stuck())
+    never = evaluate_sequence([_frame(k * DT_NS, {1: _line(k)}, {2: (50.0, 0, 0)}) for k in range(5)])
+    alone = summarize(a)
+    assert summarize([a]) == pytest.approx(alone, nan_ok=True)
+    m = summarize([a, b, never])
+    assert m["coverage"] == pytest.approx(1.5 / 2.5)
+    assert m["occlusions"] == 2 and m["same_id_after_occlusion"] == pytest.approx(0.5)
+    assert m["longest_gap_s"] == pytest.approx(0.5) and m["mean_longest_gap_s"] == pytest.approx(1.0 / 3)
+    assert m["mean_tid_s"] == pytest.approx(0.5 / 3)
+    assert m["fragmentations"] == 2 and m["id_switches"] == 1
+
+
+def test_an_occlusion_from_the_second_frame_is_counted():
+    m = summarize(evaluate_sequence(_dropping(hidden_frames=(1, 2))))
+    assert m["occlusions"] == 1 and m["same_id_after_occlusion"] == 1.0 and m["fragmentations"] == 1
+
+
+def test_frames_and_thresholds_out_of_shape_are_refused():
+    with pytest.raises(ValueError, match="gt_positions must be"):
+        TrackingFrame(0, np.array([1]), np.zeros((1, 2)), np.zeros(1, bool), np.zeros(0, np.int64), np.zeros((0, 3)))
+    with pytest.raises(ValueError, match="pred_positions must be"):
+        TrackingFrame(0, np.array([1]), np.zeros((1, 3)), np.zeros(1, bool), np.array([2]), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="threshold_m must be > 0, got 0"):
+        evaluate_sequence(_dropping(), threshold_m=0)
