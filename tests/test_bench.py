@@ -133,6 +133,10 @@ def test_failures_are_recorded_and_the_rest_go_on(tmp_path: Path, data_dir: Path
     meta = json.loads((lb / "meta.json").read_text())
     assert meta["datasets"][0]["name"] == "tiny" and len(meta["datasets"][0]["sha256"]) == 64
     assert meta["hardware"][0]["cpu_count"] >= 1
+    first, last = meta["runs_finished"]
+    assert first <= last and f"- runs finished {first} – {last} (UTC)" in readme
+    assert main(["leaderboard", str(out), "--out", str(lb)]) == 0  # published again over itself
+    assert (lb / "README.md").read_text() == readme
 
     # a misspelt metric is one error at leaderboard time, not a column of dashes
     bad = tmp_path / "bad"
