@@ -345,3 +345,16 @@ def test_a_record_that_parses_but_is_not_one_is_damaged_too(tmp_path: Path, data
     run()
     assert any(f"{job}: damaged, status None; running the job again" in line for line in lines), lines
     assert main(["leaderboard", str(out), "--out", str(tmp_path / "lb")]) == 0
+
+
+def test_a_cell_is_the_mean_over_runs_with_a_student_t_interval():
+    """Two or more runs: the mean and the 95 % half-width t(0.975, n - 1) s / sqrt(n) (t = 12.706
+    for 2 runs, 4.303 for 3); one run: its own interval's half-width where it has one (a
+    bootstrap), else none; missing and non-finite values are not runs."""
+    from skyscan.bench.leaderboard import summarize
+
+    assert summarize([1.0, 3.0], None) == pytest.approx((2.0, 12.7062047))
+    assert summarize([1.0, None, 2.0, float("nan"), 3.0], [0.0, 9.0]) == pytest.approx((2.0, 4.3026527 / 3 ** 0.5))
+    assert summarize([0.5], [0.4, 0.7]) == pytest.approx((0.5, 0.15))
+    assert summarize([0.5], None) == (0.5, None) and summarize([0.5], [None, None]) == (0.5, None)
+    assert summarize([None, float("inf")], [0.0, 1.0]) == (None, None)
