@@ -42,6 +42,9 @@ from ..metrics import detection
 PAPER_TRAIN, PAPER_TEST = 2700, 1000
 RANGE_BINS = (0.0, 10.0, 20.0, 30.0, 50.0)
 DEFAULT_METHODS = ("rbnn-voxnet", "rbnn-features", "rbnn-pointnet")
+#: The paper's ablation: rbnn-voxnet with the range-dependent blur off, and with the authors'
+#: unit-cube scaling instead of metric voxels (each beside the unchanged detector).
+ABLATION_VARIANTS = {"sigma-off": {"sigma0_m": 0.0, "sigma_per_m": 0.0}, "unit-cube": {"scaling": "unit"}}
 
 
 class ProtocolError(SkyscanError):
@@ -143,8 +146,8 @@ def run(protocol: str, dataset: Path, out: Path, method_names: list[str], params
     if protocol == "ablation":
         # the unchanged rbnn-voxnet is the paper protocol's run: same draws, same seeds (the first
         # `shuffles` of them), so it is not trained again here
-        variants = {"sigma-off": {"sigma0_m": 0.0, "sigma_per_m": 0.0}, "unit-cube": {"scaling": "unit"}}
-        runs = [(name, "rbnn-voxnet", {**params.get("rbnn-voxnet", {}), **v}) for name, v in variants.items()]
+        runs = [(name, "rbnn-voxnet", {**params.get("rbnn-voxnet", {}), **v})
+                for name, v in ABLATION_VARIANTS.items()]
     else:
         runs = [(name, name, params.get(name, {})) for name in method_names]
     pools: dict[tuple, SamplePool] = {}

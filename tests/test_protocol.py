@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from skyscan.bench.cli import main
-from skyscan.bench.protocol import ProtocolError, _draws, run
+from skyscan.bench.protocol import ABLATION_VARIANTS, ProtocolError, _draws, create, has_ground, run
 from skyscan.bench.protocol_cli import parse_sets
 from skyscan.format import DatasetWriter, SequenceWriter
 
@@ -112,3 +112,31 @@ def test_the_segmentation_sweep_of_a_dataset_without_points_says_n_a(tmp_path, c
     assert "PQ n/a" in capsys.readouterr().err
     run = json.loads(out.read_text())["runs"][0]
     assert run["all"]["pq"] is None and run["all"]["false_clusters"] == 0
+
+
+def test_the_ablation_variants_turn_off_the_blur_and_fill_the_grid():
+    """What the ablation compares, as the detector's grids show it: 'sigma-off' leaves the occupancy
+    unblurred (only 0 and 1), where the default blurs a cluster 40 m away; 'unit-cube' stretches
+    a 0.6 m cluster over the whole grid, where metric voxels (0.15 m) leave it a few voxels wide."""
+    from skyscan.methods.samples import ClusterBatch
+
+    rng = np.random.default_rng(3)
+    xyz = rng.uniform(-0.3, 0.3, (200, 3)) + [40.0, 0.0, 2.0]
+    batch = ClusterBatch.from_labels(xyz, np.zeros(200, int))
+    grid = lambda params: create("rbnn-voxnet", params).describe(batch)[0]  # noqa: E731
+    default, off = grid({}), grid(ABLATION_VARIANTS["sigma-off"])
+    assert set(np.unique(off)) == {0.0, 1.0} and len(np.unique(default)) > 2
+    occupied = lambda g: np.flatnonzero((g > 0).any(axis=(1, 2)))  # noqa: E731  x slices with points
+    unit, metric = occupied(grid({**ABLATION_VARIANTS["unit-cube"], **ABLATION_VARIANTS["sigma-off"]})), occupied(off)
+    assert metric.max() - metric.min() <= 5 and unit.max() - unit.min() >= len(default) - 3
+
+
+def test_ground_removal_follows_the_datasets_resolved_config():
+    from types import SimpleNamespace
+
+    def ds(config):
+        return SimpleNamespace(manifest=SimpleNamespace(config=config))
+
+    assert has_ground(ds({"groups": [{"scene": {"ground": False}}, {"scene": {"ground": True}}]}))
+    assert not has_ground(ds({"groups": [{"scene": {"ground": False}}, {"scene": {}}]}))
+    assert not has_ground(ds(None)) and not has_ground(ds({"groups": []}))
