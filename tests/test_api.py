@@ -142,8 +142,13 @@ def test_labels_table_by_hand(dataset: Path):
     assert drone.yaw == pytest.approx(math.pi / 4)  # quaternion (0, 0, sin 22.5, cos 22.5)
     assert drone.range == pytest.approx(math.sqrt(11**2 + 2**2 + 3.5**2))
     assert (drone.vx, drone.points, drone.visible) == (10.0, 42, True)
+    assert (drone.sx, drone.sy, drone.sz, drone.vy, drone.vz, drone.t_offset_ns) == (0.6, 0.6, 0.2, 0.0, 0.0, 12_345)
     tree = df[(df["class"] == "tree")]
     assert set(tree.split) == {"train", "test"} and not tree.visible.any()
+    assert (tree.sx.iloc[0], tree.sy.iloc[0], tree.sz.iloc[0], tree.cy.iloc[0]) == (3.0, 3.0, 6.0, 7.0)
+    from skyscan.labels import LABEL_COLUMNS
+
+    assert {k: str(t) for k, t in df.dtypes.items()} == {k: d for k, (d, _, _) in LABEL_COLUMNS.items()}
 
 
 def test_summary_table_by_hand(dataset: Path):
@@ -154,6 +159,11 @@ def test_summary_table_by_hand(dataset: Path):
     assert s.loc["tree"].to_dict() == {"tracks": 2, "labels": 6, "visible": 0, "scanned": 0,
                                        "points": 0}
     assert skyscan.open(dataset).summary(min_points=42).loc["drone", "scanned"] == 6
+    from skyscan.labels import summary_table
+
+    df = skyscan.open(dataset).labels()
+    fewer_drones = df[(df["class"] == "tree") | (df.frame == 0)]  # 2 drone labels, 6 tree labels
+    assert list(summary_table(fewer_drones).index) == ["tree", "drone"]  # most labels first
 
 
 def test_an_unlabelled_dataset_has_empty_tables(tmp_path: Path):
