@@ -106,6 +106,14 @@ def test_piecewise_acceleration_by_hand():
     np.testing.assert_allclose(fd, tr.velocity(t), atol=1e-5)
 
 
+def test_a_hovering_climb_keeps_the_last_heading():
+    """Flying north-east, then climbing straight up (no horizontal speed), then east: the yaw is the
+    last horizontal heading while it hovers, however fast it climbs."""
+    tr = PiecewiseAccel(np.array([0.0, 1.0, 2.0]), np.array([[0.0, 0, 5], [1.0, 1, 5], [1.0, 1, 8]]),
+                        np.array([[1.0, 1, 0], [0.0, 0, 3], [2.0, 0, 0]]), np.zeros((3, 3)))
+    np.testing.assert_allclose(tr.heading([0.5, 1.5, 2.5]), [np.pi / 4, np.pi / 4, 0.0], atol=1e-12)
+
+
 def _vertex_boxes(obj, t: np.ndarray) -> np.ndarray:
     """(T, 2, 3) axis-aligned bounds of the object's world-frame vertices at each instant
     (one row for an object that does not move)."""

@@ -80,6 +80,31 @@ def test_trajectory_velocity_is_the_derivative_of_position():
     assert not tr.is_static
 
 
+def test_trajectory_position_is_the_integral_of_its_segments_motion():
+    """Against numerical integration (SciPy's quad) of the motion each segment describes, written
+    out here: speed s0 + a t at heading psi0 + w t, climb vz0 + az t, then constant velocity. An
+    accelerating turn is where the closed form's constants matter (a derivative check cannot see
+    them)."""
+    from scipy.integrate import quad
+
+    tr = Trajectory((1, 2, 3), 0.3, 6.0, 0.5, (Segment(1.0, 2.0, 0.8, -0.5), Segment(1.5, -1.0, -0.4, 0.3)))
+
+    def v(t):
+        if t < 1.0:
+            psi, s, vz = 0.3 + 0.8 * t, 6.0 + 2.0 * t, 0.5 - 0.5 * t
+        elif t < 2.5:
+            u = t - 1.0
+            psi, s, vz = 1.1 - 0.4 * u, 8.0 - u, 0.3 * u
+        else:
+            psi, s, vz = 0.5, 6.5, 0.45
+        return np.array([s * np.cos(psi), s * np.sin(psi), vz])
+
+    for t in (0.4, 1.0, 1.7, 2.5, 4.0):
+        want = [1.0, 2.0, 3.0] + np.array([quad(lambda x: v(x)[k], 0.0, t, points=[1.0, 2.5], epsabs=1e-12)[0]
+                                           for k in range(3)])
+        np.testing.assert_allclose(tr.position([t])[0], want, atol=1e-8, err_msg=f"t = {t} s")
+
+
 def test_every_preset_resolves():
     names = preset_names()
     assert {"tiny", "quick", "paper", "canopy-pass", "maneuver", "crossing", "range-sweep"} <= set(names)
