@@ -8,7 +8,7 @@ swapped (``+`` / ``-``, ``*`` / ``/``, ...), ``and`` / ``or`` swapped, a ``not``
 dropped, a number moved (an integer by 1, a float by half), a boolean flipped, an ``if``'s test
 negated. Docstrings and type annotations are left alone. For each mutant the file is rewritten,
 the named tests run (``pytest -x``), and the file is put back; a mutant the tests pass on
-*survived*. Run it from the root of a git checkout whose package is installed from that checkout
+*survived* (one under which the tests hang past ``--timeout`` counts as caught, apart). Run it from the root of a git checkout whose package is installed from that checkout
 (``pip install -e .``); ``FILE`` must have no uncommitted changes, so that ``git checkout FILE``
 undoes a sweep that was killed mid-mutant.
 
@@ -209,8 +209,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         with open(args.json, "a") as f:
             f.writelines(json.dumps(asdict(o)) + "\n" for o in out)
-    survived = [o for o in out if o.result != "killed"]
-    print(f"{args.file}: {len(out)} mutants, {len(out) - len(survived)} killed, {len(survived)} not killed")
+    count = {r: sum(o.result == r for o in out) for r in ("killed", "timeout", "survived")}
+    print(f"{args.file}: {len(out)} mutants, {count['killed']} killed, {count['timeout']} timed out "
+          f"(the tests hung: also caught), {count['survived']} survived")
     return 0
 
 

@@ -36,6 +36,8 @@ def test_every_metric_is_declared():
     assert p95.description == "95th percentile wall time of stage 'track'"
     with pytest.raises(KeyError):
         spec_of("track_p99_ms")
+    with pytest.raises(KeyError):
+        spec_of("_p50_ms")  # a stage needs a name
 
 
 def test_one_frame_zero_times_and_a_1_hz_sensor():
@@ -49,6 +51,8 @@ def test_one_frame_zero_times_and_a_1_hz_sensor():
     # stages' medians interpolate too: between 10 and 20 ms
     mid = timing_summary(np.full(4, 0.05), {"s": np.array([0.0, 0.01, 0.02, 0.04])}, 10.0)
     assert mid["s_p50_ms"] == pytest.approx(15.0)
+    instant = timing_summary(np.zeros(3), {}, 10.0)  # every frame under the clock's resolution
+    assert np.isnan(instant["fps"]) and np.isnan(instant["realtime_factor"]) and instant["frame_max_ms"] == 0.0
 
 
 def test_bad_input():

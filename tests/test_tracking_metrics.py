@@ -303,6 +303,9 @@ def test_sequences_sum_their_counts_before_the_ratios():
 def test_an_occlusion_from_the_second_frame_is_counted():
     m = summarize(evaluate_sequence(_dropping(hidden_frames=(1, 2))))
     assert m["occlusions"] == 1 and m["same_id_after_occlusion"] == 1.0 and m["fragmentations"] == 1
+    # two occlusions one visible frame apart are two
+    m = summarize(evaluate_sequence(_dropping(hidden_frames=(2, 3, 5))))
+    assert m["occlusions"] == 2 and m["same_id_after_occlusion"] == 1.0 and m["fragmentations"] == 2
 
 
 def test_frames_and_thresholds_out_of_shape_are_refused():
