@@ -8,9 +8,10 @@ swapped (``+`` / ``-``, ``*`` / ``/``, ...), ``and`` / ``or`` swapped, a ``not``
 dropped, a number moved (an integer by 1, a float by half), a boolean flipped, an ``if``'s test
 negated. Docstrings and type annotations are left alone. For each mutant the file is rewritten,
 the named tests run (``pytest -x``), and the file is put back; a mutant the tests pass on
-*survived* (one under which the tests hang past ``--timeout`` counts as caught, apart). Run it from the root of a git checkout whose package is installed from that checkout
-(``pip install -e .``); ``FILE`` must have no uncommitted changes, so that ``git checkout FILE``
-undoes a sweep that was killed mid-mutant.
+*survived* (one under which they hang past ``--timeout`` is counted apart, as caught). Run it from
+the root of a git checkout whose package is installed from that checkout (``pip install -e .``);
+``FILE`` must have no uncommitted changes, so that ``git checkout FILE`` undoes a sweep that was
+killed mid-mutant.
 
 A survivor is either a gap in the tests or an *equivalent* mutant (a change no behaviour can show:
 a cache's size, a margin that only costs speed, a sign under a square): each needs a look. The
