@@ -79,6 +79,26 @@ def test_boxes_are_foxglove_scene_updates_in_the_world_frame(tmp_path: Path):
     # 4 sigma wide, clipped to [0.3, 3] m: sigma 0.2, 0.3, 0.1 m -> 0.8, 1.2, 0.4 m
     s = e.cubes[0].size
     assert (round(s.x, 6), round(s.y, 6), round(s.z, 6)) == (0.8, 1.2, 0.4)
+    assert (e.timestamp.seconds, e.timestamp.nanos) == (5, 0)
+    q = e.cubes[0].pose.orientation
+    assert (q.x, q.y, q.z, q.w) == (0, 0, 0, 1)
+    c = e.cubes[0].color
+    assert (c.r, c.g, c.b, c.a) == pytest.approx((0.1, 0.9, 1.0, 0.6))  # confirmed: cyan
+    text = e.texts[0]
+    assert text.text == "track 7 (confirmed)" and text.billboard
+    assert text.pose.position.z == pytest.approx(3.25 + 0.4 / 2 + 0.3)  # 0.3 m over the box's top
+    assert text.pose.orientation.w == 1
+    coasting = update.entities[1]
+    s, c = coasting.cubes[0].size, coasting.cubes[0].color
+    assert (s.x, s.y, s.z) == (3.0, 3.0, 3.0)  # sigma 1 m: 4 m, clipped to 3
+    assert (c.r, c.g, c.b, c.a) == pytest.approx((0.7, 0.7, 0.7, 0.4))  # coasting: grey
+    long = tmp_path / "long.mcap"
+    with PredictionsWriter(long, PredictionsInfo("seq", "m"), box_lifetime_ns=1_500_000_000) as w:
+        w.write(_result(5_000_000_000, 10, 0))
+    with open(long, "rb") as f:
+        (_, _, msg), = make_reader(f).iter_messages(topics=[TRACK_BOXES_TOPIC])
+    life = SceneUpdate.FromString(msg.data).entities[0].lifetime
+    assert (life.seconds, life.nanos) == (1, 500_000_000)
 
 
 def test_a_failed_write_leaves_no_file(tmp_path: Path):
