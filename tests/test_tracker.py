@@ -138,6 +138,10 @@ def test_gated_assignment_by_hand():
     pairs, _, _ = gated_assignment(np.array([[1.0, 4.0], [0.1, np.inf]]), gate=5.0)
     assert sorted(pairs) == [(0, 1), (1, 0)]
     assert gated_assignment(np.zeros((0, 3)), 1.0) == ([], [], [0, 1, 2])
+    assert gated_assignment(np.array([[5.0]]), gate=5.0)[0] == [(0, 0)]  # the gate itself is allowed
+    # the cheapest allowed pair (1, 0) would cost row 0 its only allowed pair: two matches beat one
+    pairs, rows, cols = gated_assignment(np.array([[10.0, np.inf], [1.0, 10.0]]), gate=20.0)
+    assert sorted(pairs) == [(0, 0), (1, 1)] and rows == [] and cols == []
 
 
 def test_lifecycle_rules_by_hand():
@@ -152,6 +156,9 @@ def test_lifecycle_rules_by_hand():
     with pytest.raises(ValueError, match="confirm_hits"):
         Lifecycle(confirm_hits=4, confirm_window=3)
     assert Lifecycle(max_coast_s=0.0).drops_coasting(0.1)  # no coasting at all is a valid choice
+    assert Lifecycle(3, 3).confirms([True] * 3) and Lifecycle(1, 1).confirms([True])  # m = n, and 1 of 1
+    with pytest.raises(ValueError, match="confirm_hits"):
+        Lifecycle(confirm_hits=0, confirm_window=3)
     with pytest.raises(ValueError, match="max_coast_s must be >= 0"):
         Lifecycle(max_coast_s=-0.1)
 
