@@ -233,3 +233,24 @@ def test_two_confirmed_tracks_on_one_drone_become_the_older_one():
     assert [(t.track_id, t.status) for t in out[1]] == [(1, "tentative"), (2, "tentative")]
     assert [(t.track_id, t.status) for t in out[2]] == [(1, "confirmed")]
     assert [t.track_id for t in out[3] if t.status != "tentative"] == [1]
+
+
+@pytest.mark.parametrize("motion", [NCVFilter(), NoMotion()], ids=["kalman", "correlation-only"])
+def test_the_correlation_filter_alone_keeps_a_track_measured_on_the_drone(motion):
+    """The paper's observation model: once a track is confirmed, the voxel correlation of its
+    template measures it in every frame, detector or not. Here the detector scores the drone 0.9
+    for 4 frames, then 0.1 (below the threshold: as a misclassified drone) while its points stay
+    in view: the track stays measured ("confirmed", not coasting) on the drone, scored by the
+    match's similarity."""
+    rng = np.random.default_rng(4)
+    tr = _tracker(motion)
+    for k in range(16):
+        pos = np.array([4.0 + 0.4 * k, 0.0, 5.0])  # 4 m/s at 10 Hz
+        d = _quad(rng, pos)
+        det = Detected(d.mean(0)[None], np.array([0.9 if k < 4 else 0.1]), (d,))
+        tracks = tr.step(k * DT_NS, d, det)
+        if k >= 5:
+            (t,) = tracks
+            assert t.status == "confirmed" and t.track_id == 1, k
+            assert np.linalg.norm(t.position - pos) < 0.3, k
+            assert tr.correlation.threshold <= t.score <= 1.0, k
