@@ -46,6 +46,44 @@ def test_bhattacharyya_by_hand():
     assert corr.bhattacharyya(p, q) == pytest.approx(np.sqrt(0.5))
     assert corr.bhattacharyya(q, 1.0 - (q > 0)) == 0.0
     assert corr.bhattacharyya(p, np.zeros_like(p)) == 0.0
+    assert corr.bhattacharyya(np.zeros_like(p), p) == 0.0  # an empty template or window alike
+
+
+def test_normalised_correlation_is_one_where_the_template_lies_and_less_elsewhere():
+    """Cosine similarity: exactly 1 at the shift where the search holds the template (scaled: the
+    scale does not matter), lower at every other shift, 0 over empty windows."""
+    rng = np.random.default_rng(6)
+    template = rng.random((4, 5, 3))
+    search = np.zeros((12, 12, 12))
+    search[5:9, 2:7, 6:9] = 3.0 * template
+    resp = corr.normalised_correlation(search, template)
+    assert resp.shape == (9, 8, 10)
+    assert resp[5, 2, 6] == pytest.approx(1.0, abs=1e-9)
+    others = np.delete(resp.ravel(), np.ravel_multi_index((5, 2, 6), resp.shape))
+    assert others.max() < 0.999 and resp.min() >= 0.0
+    assert resp[0, 7, 0] == 0.0  # a window that meets none of it
+
+
+def test_subvoxel_refinement_is_the_parabolas_vertex_inside_the_response():
+    """Along each axis, the vertex of the parabola through the peak and its two neighbours; on the
+    response's edge, or where the neighbours do not curve down (flat), the whole voxel stays."""
+    x = np.arange(5.0)
+    r = np.zeros((5, 5, 5))
+    for i in range(5):
+        for j in range(5):
+            for k in range(5):
+                r[i, j, k] = 10.0 - (x[i] - 2.3) ** 2 - (x[j] - 1.8) ** 2 - (x[k] - 2.0) ** 2
+    np.testing.assert_allclose(corr.subvoxel(r, (2, 2, 2)), [2.3, 1.8, 2.0], atol=1e-12)
+    np.testing.assert_allclose(corr.subvoxel(r, (0, 4, 2)), [0.0, 4.0, 2.0], atol=1e-12)  # edges
+    edge = np.zeros((5, 3, 3))
+    edge[:, 1, 1] = [5.0, 3.0, 0.0, 0.0, 1.0]  # no neighbour below index 0 (the last one is not it)
+    assert corr.subvoxel(edge, (0, 1, 1))[0] == 0.0
+    flat = np.ones((3, 3, 3))
+    np.testing.assert_array_equal(corr.subvoxel(flat, (1, 1, 1)), [1.0, 1.0, 1.0])
+    # a vertex beyond half a voxel (a peak that is not the top) is held at half a voxel
+    steep = np.zeros((3, 3, 3))
+    steep[:, 1, 1] = [0.0, 1.0, 1.9]
+    assert corr.subvoxel(steep, (1, 1, 1))[0] == pytest.approx(1.5)
 
 
 def test_rasterise_puts_points_in_the_right_voxels():
@@ -99,6 +137,7 @@ def test_a_match_exactly_at_the_update_threshold_teaches_the_template():
     new = cf.updated(t, corr.Match(np.zeros(3), 0.75, 0.9, w))
     assert new[0, 0, 0] == pytest.approx(0.5) and new[1, 1, 1] == pytest.approx(0.5)
     assert cf.updated(t, corr.Match(np.zeros(3), 0.9, 0.9, np.zeros((2, 2, 2)))) is t  # an empty window
+    assert cf.accepts(corr.Match(np.zeros(3), cf.threshold, 0.9, w))  # the threshold itself is a measurement
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
