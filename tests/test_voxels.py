@@ -19,6 +19,11 @@ def test_rasterise_by_hand_with_owners_and_outside_points():
     want1 = np.zeros((2, 2, 2))
     want1[0, 0, 0] = 1
     np.testing.assert_array_equal(g[1], want1)
+    # a grid of unequal sides (the correlation's search regions may be): each point in its voxel
+    pts = np.array([[1.5, 2.5, 3.5], [0.5, 0.5, 0.5], [1.5, 0.5, 2.5], [0.5, 2.9, 0.1]])
+    g = rasterise(pts, np.zeros(3), 1.0, (2, 3, 4))[0]
+    assert g.shape == (2, 3, 4)
+    np.testing.assert_array_equal(np.argwhere(g), [[0, 0, 0], [0, 2, 0], [1, 0, 2], [1, 2, 3]])
 
 
 def test_smooth_matches_the_analytic_gaussian_ratio():
