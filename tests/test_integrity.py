@@ -410,3 +410,68 @@ def test_an_unchunked_file_with_a_data_crc_is_checked_by_verify(dataset: Path, t
     assert len(_read_all(path)) == 3  # the frames still decode: nothing but the CRC can tell
     with SequenceReader(path) as r, pytest.raises(CorruptFileError, match="unchunked.mcap: data section: CRC mismatch"):
         r.verify()
+
+
+def test_the_config_is_found_by_walking_a_file_without_an_attachment_index(dataset: Path, tmp_path: Path):
+    """Without an attachment index the config.yaml attachment is found by name among the others."""
+    from mcap.writer import IndexType
+
+    src = dataset / "sequences" / "seq000.mcap"
+    with open(src, "rb") as f:
+        config = next(a.data for a in make_reader(f).iter_attachments() if a.name == "config.yaml")
+    path = tmp_path / "walk.mcap"
+    with open(src, "rb") as f, open(path, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out, index_types=IndexType.CHUNK | IndexType.METADATA, enable_data_crcs=True)  # no attachment index
+        w.start()
+        for schema in summary.schemas.values():
+            w.register_schema(schema.name, schema.encoding, schema.data)
+        for ch in summary.channels.values():
+            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        for _, ch, m in reader.iter_messages():
+            w.add_message(ch.id, m.log_time, m.data, m.publish_time)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        w.add_attachment(0, 0, "notes.txt", "text/plain", b"not the config")
+        w.add_attachment(0, 0, "config.yaml", "application/yaml", config)
+        w.finish()
+    with open(path, "rb") as f:
+        assert not make_reader(f).get_summary().attachment_indexes
+    with SequenceReader(path) as r:
+        assert r.config_yaml() == config.decode()
+    _flip(path, path.read_bytes().index(config[:20]) + 5)  # the data section's CRC covers it
+    with SequenceReader(path) as r, pytest.raises(CorruptFileError, match="walk.mcap: .*crc"):
+        r.config_yaml()
+
+
+def test_a_required_topic_on_two_channels_is_refused(dataset: Path, tmp_path: Path):
+    src = dataset / "sequences" / "seq000.mcap"
+    path = tmp_path / "twice.mcap"
+    with open(src, "rb") as f, open(path, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out)
+        w.start()
+        for schema in summary.schemas.values():
+            w.register_schema(schema.name, schema.encoding, schema.data)
+        for ch in summary.channels.values():
+            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        points = next(c for c in summary.channels.values() if c.topic == "/lidar/points")
+        w.register_channel(points.topic, points.message_encoding, points.schema_id)
+        for _, ch, m in reader.iter_messages():
+            w.add_message(ch.id, m.log_time, m.data, m.publish_time)
+        for meta in reader.iter_metadata():
+            w.add_metadata(meta.name, meta.metadata)
+        w.finish()
+    with pytest.raises(SchemaError, match="twice.mcap: topic /lidar/points is on two channels"):
+        SequenceReader(path)
+
+
+def test_verify_refuses_two_messages_of_a_topic_at_one_time(dataset: Path, tmp_path: Path):
+    path = tmp_path / "again.mcap"
+    _write_frames_in_order(dataset / "sequences" / "seq000.mcap", path, [0, 1, 1])
+    with SequenceReader(path) as r:
+        with pytest.raises(FormatError, match=r"again.mcap: /tf message 3 at 1100000000 ns is not after "
+                                              r"the one before \(1100000000 ns\)"):
+            r.verify()

@@ -13,7 +13,8 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from google.protobuf.message import DecodeError
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
-from mcap.stream_reader import CRCValidationError
+from mcap.records import Attachment
+from mcap.stream_reader import CRCValidationError, StreamReader
 
 from ..errors import ChecksumError, CorruptFileError, FormatError, ManifestError, MissingTopicError, \
     NotMcapError, SchemaError, TruncatedFileError
@@ -240,15 +241,22 @@ class SequenceReader:
         self.close()
 
     def config_yaml(self) -> str:
-        """The resolved config attached to the file (its CRC checked)."""
+        """The resolved config attached to the file (its CRC checked; without an attachment index,
+        the data section's, where the writer recorded one)."""
         try:
             if CONFIG_ATTACHMENT in self._summary.attachments:
                 _, data = read_attachment(self._file, *self._summary.attachments[CONFIG_ATTACHMENT])
                 return data.decode()
-            for a in self._mcap().iter_attachments():  # no attachment index: the linear walk
-                if a.name == CONFIG_ATTACHMENT:
-                    return a.data.decode()
-        except CrcError as e:
+            # no attachment index: walk every record (the mcap package's seeking reader finds no
+            # attachment without one), to the end, so that the data section's CRC is checked
+            found = None
+            self._file.seek(0)
+            for record in StreamReader(self._file, validate_crcs=True).records:
+                if found is None and isinstance(record, Attachment) and record.name == CONFIG_ATTACHMENT:
+                    found = record.data
+            if found is not None:
+                return found.decode()
+        except (CrcError, CRCValidationError) as e:
             raise CorruptFileError(f"{self.path}: {e}") from None
         except (ChunkError, McapError, struct.error, UnicodeDecodeError) as e:
             raise FormatError(f"{self.path}: {CONFIG_ATTACHMENT} attachment unreadable ({e})") from None
