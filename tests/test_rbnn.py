@@ -59,8 +59,8 @@ def test_diagonal_chains_and_exact_radius_match_oracle():
 def test_an_exact_radius_pair_behind_the_cells_extreme_points_is_found():
     """Two cells apart, the pair test's shortcut compares only the points farthest towards each other
     (here 0.76 m apart); the pair exactly r apart lies behind them, so the full test must count it."""
-    r = 0.75  # -0.25 and 0.5 are exact in binary: the pair is exactly 0.75 m apart
-    xyz = np.array([[-0.25, 0.0, 0.0], [-0.01, 0.4, 0.4], [0.5, 0.0, 0.0]])
+    r = 0.75  # 99.75 and 100.5 are exact in binary: the pair is exactly 0.75 m apart
+    xyz = np.array([[99.75, 0.0, 0.0], [99.99, 0.4, 0.4], [100.5, 0.0, 0.0]])
     assert np.linalg.norm(xyz[1] - xyz[2]) > r and np.linalg.norm(xyz[0] - xyz[2]) == r
     np.testing.assert_array_equal(oracle(xyz, r), [0, 0, 0])
     np.testing.assert_array_equal(rbnn(xyz, r), [0, 0, 0])
@@ -114,6 +114,9 @@ def test_random_clouds_match_oracle_across_radii():
         r = float(rng.uniform(0.1, 1.5))
         size = int(rng.integers(1, 6))
         np.testing.assert_array_equal(rbnn(xyz, r, size), oracle(xyz, r, size), err_msg=f"trial {trial}")
+        # and the same cloud far from the origin (where a sum of two points is never within r)
+        far = xyz + np.float32([500.0, -300.0, 40.0])
+        np.testing.assert_array_equal(rbnn(far, r, size), oracle(far, r, size), err_msg=f"trial {trial}, far")
 
 
 def test_small_pair_batches_give_the_same_partition(monkeypatch):
