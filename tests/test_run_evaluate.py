@@ -118,6 +118,15 @@ def test_failures_name_method_sequence_and_frame(tiny_dataset: Path, tmp_path: P
         evaluate_run(tmp_path / "a")
 
 
+def _garble_first_frame_time(text: str) -> str:
+    """timings.csv with its first row's frame_s replaced by '0.0@1' (whatever time was measured)."""
+    lines = text.splitlines(keepends=True)
+    head = lines[0].rstrip("\n").split(",")
+    row = lines[1].rstrip("\n").split(",")
+    row[head.index("frame_s")] = "0.0@1"
+    return "".join(lines[:1] + [",".join(row) + "\n"] + lines[2:])
+
+
 def test_a_damaged_run_folder_is_one_error_naming_its_file(tiny_dataset: Path, tmp_path: Path, test_methods):
     """Found by a fuzz of a run folder: run.yaml without a field evaluate reads was a KeyError, a
     timings.csv with a garbled number pandas' ValueError or ParserError."""
@@ -129,7 +138,7 @@ def test_a_damaged_run_folder_is_one_error_naming_its_file(tiny_dataset: Path, t
               r"run.yaml: damaged or edited run record: no dataset.seed; rerun 'skyscan run'"),
              ("run.yaml", lambda t: t.replace("\n  sequences:\n", "\n  sequences: 3\n  old:\n", 1),
               r"run.yaml: damaged or edited run record: no dataset.sequences \(a list\)"),
-             ("timings.csv", lambda t: t.replace("0.001", "0.0@1", 1),
+             ("timings.csv", _garble_first_frame_time,
               r"timings.csv: damaged \(Unable to parse string '0.0@1' at position 0\); rerun 'skyscan run'"),
              ("timings.csv", lambda t: t.replace("\n", ",7,8\n", 3).replace(",7,8", "", 1),
               r"timings.csv: damaged \(rows with more fields than the header\)"),
