@@ -347,17 +347,23 @@ def test_a_footer_pointing_outside_the_file_is_refused_without_a_crc(dataset: Pa
         SequenceReader(path)
 
 
+def _start_copy(reader, w: Writer):
+    """Start ``w`` with the schemas and channels of ``reader``'s file; its summary."""
+    summary = reader.get_summary()
+    w.start()
+    for schema in summary.schemas.values():
+        w.register_schema(schema.name, schema.encoding, schema.data)
+    for ch in summary.channels.values():
+        w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+    return summary
+
+
 def _write_frames_in_order(src: Path, dst: Path, order: list[int]) -> None:
     """``src``'s frames copied with the ``mcap`` writer in the order ``order`` (by frame index)."""
     with open(src, "rb") as f, open(dst, "wb") as out:
         reader = make_reader(f)
-        summary = reader.get_summary()
         w = Writer(out)
-        w.start()
-        for schema in summary.schemas.values():
-            w.register_schema(schema.name, schema.encoding, schema.data)
-        for ch in summary.channels.values():
-            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        summary = _start_copy(reader, w)
         msgs = list(reader.iter_messages())
         times = sorted({m.log_time for _, _, m in msgs})
         for k in order:
@@ -422,13 +428,8 @@ def test_the_config_is_found_by_walking_a_file_without_an_attachment_index(datas
     path = tmp_path / "walk.mcap"
     with open(src, "rb") as f, open(path, "wb") as out:
         reader = make_reader(f)
-        summary = reader.get_summary()
         w = Writer(out, index_types=IndexType.CHUNK | IndexType.METADATA, enable_data_crcs=True)  # no attachment index
-        w.start()
-        for schema in summary.schemas.values():
-            w.register_schema(schema.name, schema.encoding, schema.data)
-        for ch in summary.channels.values():
-            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        _start_copy(reader, w)
         for _, ch, m in reader.iter_messages():
             w.add_message(ch.id, m.log_time, m.data, m.publish_time)
         for meta in reader.iter_metadata():
@@ -450,13 +451,8 @@ def test_a_required_topic_on_two_channels_is_refused(dataset: Path, tmp_path: Pa
     path = tmp_path / "twice.mcap"
     with open(src, "rb") as f, open(path, "wb") as out:
         reader = make_reader(f)
-        summary = reader.get_summary()
         w = Writer(out)
-        w.start()
-        for schema in summary.schemas.values():
-            w.register_schema(schema.name, schema.encoding, schema.data)
-        for ch in summary.channels.values():
-            w.register_channel(ch.topic, ch.message_encoding, ch.schema_id)
+        summary = _start_copy(reader, w)
         points = next(c for c in summary.channels.values() if c.topic == "/lidar/points")
         w.register_channel(points.topic, points.message_encoding, points.schema_id)
         for _, ch, m in reader.iter_messages():
