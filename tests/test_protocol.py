@@ -102,6 +102,38 @@ def test_a_dataset_without_drones_is_one_line_before_any_training(columns, tmp_p
     assert not any("Traceback" in line for line in err) and not out.exists()
 
 
+@pytest.fixture(scope="module")
+def one_drone(tmp_path_factory):
+    """12 one-frame sequences of a column; the first (in the train split) has a plate (drone) too."""
+    from test_voxnet_pipeline import _frame
+
+    root = tmp_path_factory.mktemp("one-drone") / "ds"
+    w = DatasetWriter(root, config_sha256="0" * 64)
+    rng = np.random.default_rng(2)
+    ids = [f"s{k:03d}" for k in range(12)]
+    for k, sid in enumerate(ids):
+        frame = _scene(rng) if k == 0 else _frame(
+            rng.uniform([-0.2, -0.2, -1.5], [0.2, 0.2, 1.5], (60, 3)) + [0, rng.uniform(10, 20), 0],
+            np.full(60, 2), np.full(60, 2))
+        with SequenceWriter(w.sequence_path(sid), make_info(sid), "handmade: true\n",
+                            box_lifetime_ns=150_000_000) as sw:
+            sw.write(frame)
+        w.add(sw.record)
+    w.finish(name="one-drone", dataset_version="1", seed=7, preset="handmade", config={"groups": []},
+             order=ids, splits={"train": ids[:8], "test": ids[8:]})
+    return root
+
+
+def test_a_side_without_drones_is_refused_though_the_other_has_one(one_drone, tmp_path):
+    """One drone in all: whichever side of a draw holds it, the other has none, and held-out's test
+    split has none; both protocols refuse before any training, naming the counts."""
+    params = {"rbnn-features": {"radius": 0.5, "min_size": 3}}
+    with pytest.raises(ProtocolError, match=r"shuffle 0 draws [01] drones among \d+ training and [01] among"):
+        run("paper", one_drone, tmp_path / "p.json", ["rbnn-features"], params, shuffles=1, log=lambda m: None)
+    with pytest.raises(ProtocolError, match="held-out needs drones and non-drones in both splits"):
+        run("held-out", one_drone, tmp_path / "h.json", ["rbnn-features"], params, repeats=1, log=lambda m: None)
+
+
 def test_the_segmentation_sweep_of_a_dataset_without_points_says_n_a(tmp_path, capsys):
     from conftest import write_dataset
 
