@@ -109,6 +109,29 @@ def test_detection_probability_is_half_at_the_reference():
     np.testing.assert_allclose(p, [0.5, 0.5, 1 / (1 + 0.25**4), 0.5])
 
 
+def test_returns_intensity_and_base_dropout_by_hand():
+    """Without noise the intensity is reflectivity x cos(incidence) x exp(-2 attenuation range),
+    clipped to 1; base_dropout drops that share of returns the detection model keeps (here a
+    bright, near, head-on target: all of them)."""
+    from skyscan.generators.returns import returns
+
+    t = np.array([10.0, 20.0, 40.0, 5.0], np.float32)
+    refl = np.array([0.5, 0.9, 0.3, 3.0], np.float32)
+    cos = np.array([1.0, 0.5, 0.8, 1.0], np.float32)
+    ring = np.zeros(4, np.uint16)
+    cfg = NoiseConfig(range_sigma_m=0.0, dropout=False, attenuation_per_m=0.01, intensity_sigma=0.0)
+    keep, r, inten = returns(t, refl, cos, ring, np.zeros(1), cfg, 1.0, 120.0, np.random.default_rng(0))
+    assert keep.all()
+    np.testing.assert_allclose(r, t)
+    want = np.minimum(refl * cos * np.exp(-2 * 0.01 * t.astype(np.float64)), 1.0)
+    np.testing.assert_allclose(inten, want, rtol=1e-6)
+    n = 20_000
+    hits = (np.full(n, 5.0, np.float32), np.full(n, 0.9, np.float32), np.ones(n, np.float32), np.zeros(n, np.uint16))
+    half = NoiseConfig(range_sigma_m=0.0, base_dropout=0.5, intensity_sigma=0.0)
+    keep, _, _ = returns(*hits, np.zeros(1), half, 1.0, 120.0, np.random.default_rng(1))
+    assert keep.mean() == pytest.approx(0.5, abs=0.02)  # sd 0.0035
+
+
 def test_ground_plane_is_scanned_when_asked():
     from skyscan.config import from_dict
     from skyscan.generators.config import GroupConfig
