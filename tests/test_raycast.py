@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 import trimesh
 
 from skyscan.generators import raycast
@@ -211,3 +212,41 @@ def test_the_ground_is_hit_where_each_downward_ray_meets_z_0():
     np.testing.assert_allclose(hits.t[hit], want_t[hit], rtol=1e-6)
     np.testing.assert_allclose(hits.cos_incidence[hit], -d[hit, 2], rtol=1e-6)
     assert (hits.class_id[hit] == raycast.GROUND_CLASS).all() and (hits.track_id == 0).all()
+
+
+@pytest.mark.parametrize("moving", [False, True], ids=["static", "moving"])
+def test_the_incidence_cosine_of_a_scaled_object_is_the_world_angle(moving):
+    """A cube drawn at half size and scaled 2x, standing or flying slowly, 8 m ahead and turned
+    0.4 rad: each hit's cosine of incidence is |n . d| with n the hit face's world normal (scaling
+    a mesh does not tilt its faces) and d the ray, whichever path casts it."""
+    from skyscan.generators.scene import SceneObject
+    from skyscan.generators.sensors import sensor_model, sweep_rays
+    from skyscan.generators.trajectories import Segment, Trajectory
+    from skyscan.rotations import matrix_from_rotvec
+
+    from scenes import mesh_object
+
+    box = trimesh.creation.box(extents=(0.5, 0.5, 0.5))
+    yaw = 0.4
+    traj = Trajectory((8.0, 0.0, 0.0), yaw, 0.01 if moving else 0.0, 0.0, (Segment(10.0),) if moving else ())
+    obj = dataclasses.replace(mesh_object(box, 1, "cube", traj), scale=2.0)
+    assert obj.moving == moving
+    rays = sweep_rays(sensor_model("vlp16"), 10.0)
+    sweep = raycast.SweepGeometry.from_pose(rays, np.eye(4))
+    hits = raycast.Hits.empty(len(sweep.cast_directions))
+    if moving:
+        step_t = rays.t_offset_ns[:: rays.lasers] * 1e-9
+        raycast.cast_moving(hits, obj, sweep, step_t, 30.0)
+    else:
+        raycast.cast_statics([obj], sweep, 30.0)[0].apply(hits)
+    hit = np.flatnonzero(np.isfinite(hits.t))
+    assert len(hit) > 20
+    d = sweep.cast_directions[hit].astype(np.float64)
+    p = d * hits.t[hit, None]  # the hit points, sensor at the origin
+    local = (p - [8.0, 0.0, 0.0]) @ matrix_from_rotvec([0.0, 0.0, yaw])  # box frame (about 1 m wide)
+    axis = np.argmax(np.abs(local), axis=1)  # the face a point lies on: its largest coordinate
+    normal_local = np.zeros_like(local)
+    normal_local[np.arange(len(hit)), axis] = 1.0
+    normal_world = normal_local @ matrix_from_rotvec([0.0, 0.0, yaw]).T
+    want = np.abs(np.einsum("ij,ij->i", normal_world, d))
+    np.testing.assert_allclose(hits.cos_incidence[hit], want, atol=2e-3)
