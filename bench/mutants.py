@@ -27,8 +27,13 @@ import random
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+
+from skyscan.errors import ConfigError
+
+from .checks import at_least, output_file, positive_finite
 
 _CMP = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt, ast.Eq: ast.NotEq,
         ast.NotEq: ast.Eq, ast.Is: ast.IsNot, ast.IsNot: ast.Is, ast.In: ast.NotIn, ast.NotIn: ast.In}
@@ -156,19 +161,24 @@ def _check_clean(path: Path) -> None:
 
 
 def sweep(path: Path, tests: list[str], count: int | None = None, seed: int = 0, timeout: float = 300.0,
-          report=print) -> list[Outcome]:
-    """Run ``tests`` on mutants of ``path`` (``count`` of them drawn with ``seed``, all if None);
-    the file is put back byte for byte after each one and however the sweep ends."""
+          on_outcome: Callable[[Outcome], None] | None = None) -> list[Outcome]:
+    """Run ``tests`` on mutants of ``path`` (``count`` of them drawn with ``seed``, all if None),
+    calling ``on_outcome`` as each one ends; the file is put back byte for byte after each one and
+    however the sweep ends."""
     path = Path(path)
     _check_clean(path)
     source = path.read_text()
-    order = list(range(len(sites(ast.parse(source)))))
+    try:
+        tree = ast.parse(source)
+    except SyntaxError as e:
+        raise MutantError(f"{path}: not Python ({e.msg}, line {e.lineno})") from None
+    order = list(range(len(sites(tree))))
     random.Random(seed).shuffle(order)
     if count is not None:
         order = order[:count]
     out = []
     try:
-        path.write_text(ast.unparse(ast.parse(source)))  # the baseline: the file as every mutant prints it
+        path.write_text(ast.unparse(tree))  # the baseline: the file as every mutant prints it
         if _pytest(tests, timeout) != "survived":
             raise MutantError(f"{' '.join(tests)} fail (or time out) on {path} before any change")
         for site in order:
@@ -179,8 +189,8 @@ def sweep(path: Path, tests: list[str], count: int | None = None, seed: int = 0,
             outcome = Outcome(**{**asdict(outcome), "result": result,
                                  "seconds": round(time.perf_counter() - start, 1)})
             out.append(outcome)
-            report(f"{result:8s} {path.name}:{outcome.line} {outcome.function}: {outcome.kind} "
-                   f"{outcome.before[:70]!r} -> {outcome.after[:70]!r}")
+            if on_outcome is not None:
+                on_outcome(outcome)
     finally:
         path.write_text(source)
     return out
@@ -196,20 +206,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds per test run (default 300)")
     ap.add_argument("--json", type=Path, help="append one JSON line per mutant to this file")
     args = ap.parse_args(argv)
-    if not args.file.is_file():
-        print(f"mutants: {args.file}: no such file", file=sys.stderr)
-        return 2
-    if args.n < 1:
-        print(f"mutants: --n must be at least 1, got {args.n}", file=sys.stderr)
-        return 2
+
+    def done(o: Outcome) -> None:  # said and kept as each mutant ends: a killed sweep loses nothing
+        print(f"{o.result:8s} {args.file.name}:{o.line} {o.function}: {o.kind} {o.before[:70]!r} -> "
+              f"{o.after[:70]!r}", flush=True)
+        if args.json:
+            with open(args.json, "a") as f:
+                f.write(json.dumps(asdict(o)) + "\n")
+
     try:
-        out = sweep(args.file, args.tests, None if args.all else args.n, args.seed, args.timeout)
-    except MutantError as e:
+        if not args.file.is_file():
+            raise MutantError(f"{args.file}: no such file")
+        at_least("--n", args.n, 1)
+        positive_finite("--timeout", args.timeout)
+        output_file("--json", args.json)
+        out = sweep(args.file, args.tests, None if args.all else args.n, args.seed, args.timeout, done)
+    except (MutantError, ConfigError) as e:
         print(f"mutants: {e}", file=sys.stderr)
         return 2
-    if args.json:
-        with open(args.json, "a") as f:
-            f.writelines(json.dumps(asdict(o)) + "\n" for o in out)
     count = {r: sum(o.result == r for o in out) for r in ("killed", "timeout", "survived")}
     print(f"{args.file}: {len(out)} mutants, {count['killed']} killed, {count['timeout']} timed out "
           f"(the tests hung: also caught), {count['survived']} survived")
