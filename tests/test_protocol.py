@@ -16,23 +16,34 @@ from conftest import make_info
 from test_voxnet_pipeline import _scene
 
 
+def _one_frame_dataset(root, name: str, frames: list, train: int):
+    """A dataset of one-frame sequences ``s000``, ``s001``, ... (the first ``train`` in the train split)."""
+    w = DatasetWriter(root, config_sha256="0" * 64)
+    ids = [f"s{k:03d}" for k in range(len(frames))]
+    for sid, frame in zip(ids, frames):
+        with SequenceWriter(w.sequence_path(sid), make_info(sid), "handmade: true\n",
+                            box_lifetime_ns=150_000_000) as sw:
+            sw.write(frame)
+        w.add(sw.record)
+    w.finish(name=name, dataset_version="1", seed=7, preset="handmade", config={"groups": []},
+             order=ids, splits={"train": ids[:train], "test": ids[train:]})
+    return root
+
+
+def _column(rng):
+    """One frame of a tree-like column (class 2) 10-20 m away, and nothing else."""
+    from test_voxnet_pipeline import _frame
+
+    xyz = rng.uniform([-0.2, -0.2, -1.5], [0.2, 0.2, 1.5], (60, 3)) + [0, rng.uniform(10, 20), 0]
+    return _frame(xyz, np.full(60, 2), np.full(60, 2))
+
+
 @pytest.fixture(scope="module")
 def plates(tmp_path_factory):
     """40 one-frame sequences of a plate (drone) and a column (tree); 30 train, 10 test."""
-    root = tmp_path_factory.mktemp("plates") / "ds"
-    w = DatasetWriter(root, config_sha256="0" * 64)
-    ids = []
     rng = np.random.default_rng(0)
-    for k in range(40):
-        sid = f"s{k:03d}"
-        with SequenceWriter(w.sequence_path(sid), make_info(sid), "handmade: true\n",
-                            box_lifetime_ns=150_000_000) as sw:
-            sw.write(_scene(rng))
-        w.add(sw.record)
-        ids.append(sid)
-    w.finish(name="plates", dataset_version="1", seed=7, preset="handmade", config={"groups": []},
-             order=ids, splits={"train": ids[:30], "test": ids[30:]})
-    return root
+    return _one_frame_dataset(tmp_path_factory.mktemp("plates") / "ds", "plates",
+                              [_scene(rng) for _ in range(40)], 30)
 
 
 def test_draws_scale_to_the_pool_and_do_not_overlap():
@@ -74,21 +85,9 @@ def test_cli_protocol_and_bad_parameters(plates, tmp_path, capsys):
 @pytest.fixture(scope="module")
 def columns(tmp_path_factory):
     """12 one-frame sequences of a tree-like column and no drone."""
-    from test_voxnet_pipeline import _frame
-
-    root = tmp_path_factory.mktemp("columns") / "ds"
-    w = DatasetWriter(root, config_sha256="0" * 64)
     rng = np.random.default_rng(1)
-    ids = [f"s{k:03d}" for k in range(12)]
-    for sid in ids:
-        xyz = rng.uniform([-0.2, -0.2, -1.5], [0.2, 0.2, 1.5], (60, 3)) + [0, rng.uniform(10, 20), 0]
-        with SequenceWriter(w.sequence_path(sid), make_info(sid), "handmade: true\n",
-                            box_lifetime_ns=150_000_000) as sw:
-            sw.write(_frame(xyz, np.full(60, 2), np.full(60, 2)))
-        w.add(sw.record)
-    w.finish(name="columns", dataset_version="1", seed=7, preset="handmade", config={"groups": []},
-             order=ids, splits={"train": ids[:8], "test": ids[8:]})
-    return root
+    return _one_frame_dataset(tmp_path_factory.mktemp("columns") / "ds", "columns",
+                              [_column(rng) for _ in range(12)], 8)
 
 
 @pytest.mark.parametrize("protocol", ["paper", "ablation"])
@@ -105,23 +104,9 @@ def test_a_dataset_without_drones_is_one_line_before_any_training(columns, tmp_p
 @pytest.fixture(scope="module")
 def one_drone(tmp_path_factory):
     """12 one-frame sequences of a column; the first (in the train split) has a plate (drone) too."""
-    from test_voxnet_pipeline import _frame
-
-    root = tmp_path_factory.mktemp("one-drone") / "ds"
-    w = DatasetWriter(root, config_sha256="0" * 64)
     rng = np.random.default_rng(2)
-    ids = [f"s{k:03d}" for k in range(12)]
-    for k, sid in enumerate(ids):
-        frame = _scene(rng) if k == 0 else _frame(
-            rng.uniform([-0.2, -0.2, -1.5], [0.2, 0.2, 1.5], (60, 3)) + [0, rng.uniform(10, 20), 0],
-            np.full(60, 2), np.full(60, 2))
-        with SequenceWriter(w.sequence_path(sid), make_info(sid), "handmade: true\n",
-                            box_lifetime_ns=150_000_000) as sw:
-            sw.write(frame)
-        w.add(sw.record)
-    w.finish(name="one-drone", dataset_version="1", seed=7, preset="handmade", config={"groups": []},
-             order=ids, splits={"train": ids[:8], "test": ids[8:]})
-    return root
+    return _one_frame_dataset(tmp_path_factory.mktemp("one-drone") / "ds", "one-drone",
+                              [_scene(rng) if k == 0 else _column(rng) for k in range(12)], 8)
 
 
 def test_a_side_without_drones_is_refused_though_the_other_has_one(one_drone, tmp_path):
