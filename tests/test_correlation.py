@@ -114,12 +114,16 @@ def test_leaves_alone_are_no_measurement():
     assert cf.search(template, np.zeros((0, 3)), start) == []
 
 
+def _corner(index: tuple[int, int, int], value: float) -> np.ndarray:
+    """A 2 x 2 x 2 grid holding ``value`` at ``index`` alone."""
+    g = np.zeros((2, 2, 2))
+    g[index] = value
+    return g
+
+
 def test_template_learns_only_from_confident_matches():
     cf = corr.CorrelationFilter(update_threshold=0.7, update_rate=0.25)
-    t = np.zeros((2, 2, 2))
-    t[0, 0, 0] = 1.0
-    w = np.zeros((2, 2, 2))
-    w[1, 1, 1] = 4.0
+    t, w = _corner((0, 0, 0), 1.0), _corner((1, 1, 1), 4.0)
     weak = corr.Match(np.zeros(3), 0.69, 0.9, w)
     strong = corr.Match(np.zeros(3), 0.71, 0.9, w)
     assert cf.updated(t, weak) is t
@@ -130,10 +134,7 @@ def test_template_learns_only_from_confident_matches():
 def test_a_match_exactly_at_the_update_threshold_teaches_the_template():
     """'Similarity from which the template learns': the threshold itself is confident."""
     cf = corr.CorrelationFilter(update_threshold=0.75, update_rate=0.5)
-    t = np.zeros((2, 2, 2))
-    t[0, 0, 0] = 1.0
-    w = np.zeros((2, 2, 2))
-    w[1, 1, 1] = 2.0
+    t, w = _corner((0, 0, 0), 1.0), _corner((1, 1, 1), 2.0)
     new = cf.updated(t, corr.Match(np.zeros(3), 0.75, 0.9, w))
     assert new[0, 0, 0] == pytest.approx(0.5) and new[1, 1, 1] == pytest.approx(0.5)
     assert cf.updated(t, corr.Match(np.zeros(3), 0.9, 0.9, np.zeros((2, 2, 2)))) is t  # an empty window
