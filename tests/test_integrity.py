@@ -441,8 +441,13 @@ def test_the_config_is_found_by_walking_a_file_without_an_attachment_index(datas
         assert not make_reader(f).get_summary().attachment_indexes
     with SequenceReader(path) as r:
         assert r.config_yaml() == config.decode()
-    _flip(path, path.read_bytes().index(config[:20]) + 5)  # the data section's CRC covers it
+    good = path.read_bytes()
+    _flip(path, good.index(config[:20]) + 5)  # the data section's CRC covers it
     with SequenceReader(path) as r, pytest.raises(CorruptFileError, match="walk.mcap: .*crc"):
+        r.config_yaml()
+    path.write_bytes(good)
+    _flip(path, good.index(b"\x28\xb5\x2f\xfd"))  # a chunk's zstd frame, which the walk decompresses
+    with SequenceReader(path) as r, pytest.raises(FormatError, match="walk.mcap: config.yaml attachment unreadable"):
         r.config_yaml()
 
 

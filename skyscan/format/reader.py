@@ -15,6 +15,7 @@ from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
 from mcap.records import Attachment
 from mcap.stream_reader import CRCValidationError, StreamReader
+from zstandard import ZstdError
 
 from ..errors import ChecksumError, CorruptFileError, FormatError, ManifestError, MissingTopicError, \
     NotMcapError, SchemaError, TruncatedFileError
@@ -258,7 +259,8 @@ class SequenceReader:
                 return found.decode()
         except (CrcError, CRCValidationError) as e:
             raise CorruptFileError(f"{self.path}: {e}") from None
-        except (ChunkError, McapError, struct.error, UnicodeDecodeError) as e:
+        except (ChunkError, McapError, struct.error, UnicodeDecodeError, ZstdError, RuntimeError, OverflowError,
+                MemoryError) as e:  # the last four from the walk's decompression of a damaged chunk
             raise FormatError(f"{self.path}: {CONFIG_ATTACHMENT} attachment unreadable ({e})") from None
         raise FormatError(f"{self.path}: no {CONFIG_ATTACHMENT} attachment")
 
