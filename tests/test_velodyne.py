@@ -134,3 +134,75 @@ def test_velodyne_errors_are_clear(tmp_path: Path, capture):
     with pytest.raises(ConfigError, match="unknown Velodyne model 'vlp99'"):
         velodyne.import_pcap(path, "vlp99", tmp_path / "b")
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def _record_offsets(data: bytes) -> list[int]:
+    """Where each record of a little-endian classic pcap starts (its 16-byte header)."""
+    out, off = [], 24
+    while off < len(data):
+        out.append(off)
+        off += 16 + int.from_bytes(data[off + 8:off + 12], "little")
+    return out
+
+
+def test_a_capture_cut_short_is_refused_in_one_error_unless_allowed(capture, tmp_path: Path):
+    _, path = capture
+    data = path.read_bytes()
+    offs = _record_offsets(data)
+    # 24 header bytes, then per packet 16 record-header bytes and a 1248-byte frame (Ethernet 14,
+    # IPv4 20, UDP 8, the 1206-byte payload)
+    assert len(offs) == 225 and offs[-1] == 24 + 224 * (16 + 1248) and len(data) == offs[-1] + 1264
+    cut = tmp_path / "cut.pcap"
+    cut.write_bytes(data[:-100])
+    with pytest.raises(FormatError) as e:
+        velodyne.import_pcap(cut, "vlp16", tmp_path / "refused")
+    assert str(e.value).startswith(f"{cut}: the capture is cut short: packet 225 at byte {offs[-1]} "
+                                   "says 1248 bytes and 1148 follow its header.")
+    assert "--allow-truncated" in str(e.value) and not (tmp_path / "refused").exists()
+    cut.write_bytes(data[:offs[-1] + 10])  # inside the last record's header
+    assert velodyne.scan_pcap(cut).problems() == [
+        f"the capture is cut short: packet 225 at byte {offs[-1]} has 10 of its 16 header bytes"]
+    assert velodyne.scan_pcap(path).problems() == [] and velodyne.scan_pcap(path).packets == 225
+    cut.write_bytes(data[:-100])
+    velodyne.import_pcap(cut, "vlp16", tmp_path / "allowed", allow_truncated=True)
+    ds = skyscan.open(tmp_path / "allowed")
+    assert len(list(ds[0])) == 3  # the last sweep, partial, is still a sweep
+    limits = yaml.safe_load((tmp_path / "allowed" / "dataset.yaml").read_text())
+    assert "Damaged capture, imported with --allow-truncated: the capture is cut short" in str(limits)
+
+
+def test_packets_cut_to_the_snapshot_length_are_refused_too(capture, tmp_path: Path):
+    _, path = capture
+    data = bytearray(path.read_bytes())
+    offs = _record_offsets(bytes(data))
+    data[16:20] = (1000).to_bytes(4, "little")  # the file's snapshot length
+    k = offs[100]  # packet 101 saved cut: 1000 of its 1248 bytes
+    data[k + 8:k + 12] = (1000).to_bytes(4, "little")
+    del data[k + 16 + 1000:k + 16 + 1248]
+    snapped = tmp_path / "snapped.pcap"
+    snapped.write_bytes(bytes(data))
+    damage = velodyne.scan_pcap(snapped)
+    assert damage.packets == 225 and damage.problems() == [
+        "1 packet(s) of 1206 bytes or more were saved cut to the snapshot length 1000"]
+    with pytest.raises(FormatError, match="saved cut to the snapshot length 1000"):
+        velodyne.import_pcap(snapped, "vlp16", tmp_path / "refused")
+    tiny = tmp_path / "tiny.pcap"
+    tiny.write_bytes(bytes(data[:20]))
+    with pytest.raises(FormatError, match=r"tiny.pcap: not a libpcap capture \(20 bytes, shorter than"):
+        velodyne.import_pcap(tiny, "vlp16", tmp_path / "t")
+
+
+def test_the_cli_refuses_a_cut_capture_in_one_line_and_takes_it_when_allowed(capture, tmp_path: Path,
+                                                                          capsys):
+    from skyscan.bench.cli import main
+
+    _, path = capture
+    cut = tmp_path / "cut.pcap"
+    cut.write_bytes(path.read_bytes()[:-100])
+    args = ["import", "velodyne", str(cut), "--model", "vlp16", "--out", str(tmp_path / "v")]
+    assert main(args) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the capture is cut short: packet 225" in err[0]
+    assert not (tmp_path / "v").exists()
+    assert main(args + ["--allow-truncated"]) == 0
+    assert len(list(skyscan.open(tmp_path / "v")[0])) == 3

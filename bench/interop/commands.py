@@ -33,7 +33,8 @@ def run_import_velodyne(args: argparse.Namespace) -> int:
     from .velodyne import import_pcap
 
     return _report(import_pcap(args.pcap, args.model, args.out, calibration=args.calibration,
-                                   overwrite=args.overwrite), args.out)
+                                   overwrite=args.overwrite, allow_truncated=args.allow_truncated),
+                   args.out)
 
 
 def add_parsers(sub, common: argparse.ArgumentParser) -> None:
@@ -65,4 +66,7 @@ def add_parsers(sub, common: argparse.ArgumentParser) -> None:
                    help="a velodyne_pointcloud calibration YAML (default: the decoder's for the model)")
     v.add_argument("--out", required=True, type=Path)
     v.add_argument("--overwrite", action="store_true", help="replace a skyscan dataset already in --out")
+    v.add_argument("--allow-truncated", action="store_true",
+                   help="import a capture cut short (or cut to its snapshot length): its complete "
+                        "packets, the damage said in the datasheet")
     v.set_defaults(func=run_import_velodyne)

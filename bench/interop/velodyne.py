@@ -15,8 +15,10 @@ counter-clockwise one.
 
 from __future__ import annotations
 
+import mmap
 import struct
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -127,6 +129,67 @@ def write_pcap(path: Path, packets: Iterator[tuple[int, bytes]], port: int = 236
     return n
 
 
+#: the four libpcap magics: byte order (of every header field) and microsecond or nanosecond stamps
+_PCAP_ORDER = {b"\xd4\xc3\xb2\xa1": "<", b"\xa1\xb2\xc3\xd4": ">", b"\x4d\x3c\xb2\xa1": "<",
+               b"\xa1\xb2\x3c\x4d": ">"}
+
+
+@dataclass(frozen=True)
+class PcapDamage:
+    """What a walk of a capture's record headers found wrong (nothing: :meth:`problems` is empty).
+
+    ``cut_at``: the byte offset of a last record that does not fit in the file (a capture cut
+    short, e.g. copied while being written), with ``cut_packet`` its number from 1, ``cut_says``
+    the length its header gives and ``cut_left`` the bytes left after its header. ``snapped``: how
+    many packets that could have held a data packet (1206 bytes or more on the wire) were saved
+    cut to the capture's snapshot length ``snaplen``.
+    """
+
+    packets: int
+    cut_at: int | None = None
+    cut_packet: int = 0
+    cut_says: int = 0
+    cut_left: int = 0
+    snapped: int = 0
+    snaplen: int = 0
+
+    def problems(self) -> list[str]:
+        out = []
+        if self.cut_at is not None:
+            out.append(f"the capture is cut short: packet {self.cut_packet} at byte {self.cut_at} "
+                       + (f"says {self.cut_says} bytes and {self.cut_left} follow its header"
+                          if self.cut_says else f"has {self.cut_left} of its 16 header bytes"))
+        if self.snapped:
+            out.append(f"{self.snapped} packet(s) of 1206 bytes or more were saved cut to the "
+                       f"snapshot length {self.snaplen}")
+        return out
+
+
+def scan_pcap(pcap: Path) -> PcapDamage:
+    """Walk the record headers of a classic libpcap file (its magic already checked)."""
+    with open(pcap, "rb") as f:
+        size = f.seek(0, 2)
+        if size < 24:
+            raise FormatError(f"{pcap}: not a libpcap capture ({size} bytes, shorter than the "
+                              "24-byte file header)")
+        with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
+            order = _PCAP_ORDER[m[:4]]
+            snaplen = struct.unpack_from(order + "I", m, 16)[0]
+            record = struct.Struct(order + "8xII")
+            off, n, snapped = 24, 0, 0
+            while off < size:
+                if off + 16 > size:
+                    return PcapDamage(n, off, n + 1, 0, size - off, snapped, snaplen)
+                incl, orig = record.unpack_from(m, off)
+                if off + 16 + incl > size:
+                    return PcapDamage(n, off, n + 1, incl, size - off - 16, snapped, snaplen)
+                if incl < orig and orig >= PACKET_BYTES:
+                    snapped += 1
+                off += 16 + incl
+                n += 1
+    return PcapDamage(n, snapped=snapped, snaplen=snaplen)
+
+
 def _config(model: str, calibration: Path | None):
     import velodyne_decoder as vd
 
@@ -189,17 +252,27 @@ def iter_pcap_frames(pcap: Path, model: str, calibration: Path | None = None) ->
 
 
 def import_pcap(pcap: Path, model: str, out: Path, calibration: Path | None = None,
-                on_sequence: Callable[[str], None] | None = None, overwrite: bool = False):
-    """``skyscan import velodyne``: every sweep of ``pcap`` as one unlabelled sequence."""
+                on_sequence: Callable[[str], None] | None = None, overwrite: bool = False,
+                allow_truncated: bool = False):
+    """``skyscan import velodyne``: every sweep of ``pcap`` as one unlabelled sequence.
+
+    A damaged capture (cut short, or packets cut to the snapshot length; :func:`scan_pcap`) is
+    refused unless ``allow_truncated``: then its complete packets are imported and the datasheet
+    says what was lost."""
     pcap = Path(pcap)
     if not pcap.is_file():
         raise FormatError(f"{pcap}: no such file")
     with open(pcap, "rb") as f:
         magic = f.read(4)
-    if magic not in (b"\xd4\xc3\xb2\xa1", b"\xa1\xb2\xc3\xd4", b"\x4d\x3c\xb2\xa1", b"\xa1\xb2\x3c\x4d"):
+    if magic not in _PCAP_ORDER:
         raise FormatError(f"{pcap}: not a libpcap capture (no pcap magic; pcapng is not read: "
                           "convert it with editcap -F pcap)")
     _config(model, calibration)  # an unknown model fails before anything is written
+    damage = scan_pcap(pcap).problems()
+    if damage and not allow_truncated:
+        raise FormatError(f"{pcap}: {'; '.join(damage)}. The sweeps there would be imported "
+                          "partial; --allow-truncated imports the complete packets and says so in "
+                          "the datasheet")
     frames = iter_pcap_frames(pcap, model, calibration)
     first = next(frames, None)
     if first is None:
@@ -209,7 +282,9 @@ def import_pcap(pcap: Path, model: str, out: Path, calibration: Path | None = No
         "how": "Imported by skyscan import velodyne (velodyne-decoder, its calibration for the model"
                + (f", {calibration}" if calibration else "") + ").",
         "limits": "Unlabelled (instance and class_id are 0, no object labels); sensor pose is the "
-                  "identity (the capture has none); intensity is the reflectivity byte / 255.",
+                  "identity (the capture has none); intensity is the reflectivity byte / 255."
+                  + "".join(f" Damaged capture, imported with --allow-truncated: {d}; the sweeps "
+                            "there are partial." for d in damage),
     }
 
     def sweeps() -> Iterator[Frame]:
@@ -217,7 +292,7 @@ def import_pcap(pcap: Path, model: str, out: Path, calibration: Path | None = No
         yield from frames
 
     source = {"format": "velodyne-pcap", "source": str(pcap), "model": model,
-              "calibration": str(calibration) if calibration else ""}
+              "calibration": str(calibration) if calibration else "", "damage": damage}
     return write_recording(out, [(sequence_id(pcap.stem), sweeps())], source=source, sensor=model,
                            generator="skyscan.bench.interop.velodyne", datasheet=datasheet,
                            on_sequence=on_sequence, overwrite=overwrite)
