@@ -39,7 +39,7 @@ def exported(tmp_path_factory) -> tuple[Path, Path]:
 def _decoded(mcap_path: Path) -> dict[str, list]:
     out: dict[str, list] = {}
     with open(mcap_path, "rb") as f:
-        for schema, ch, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+        for schema, ch, _, msg in make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True).iter_decoded_messages():
             assert (schema.encoding, ch.message_encoding) == ("ros2msg", "cdr")
             out.setdefault(ch.topic, []).append((schema.name, msg))
     return out
@@ -226,3 +226,37 @@ def test_cloud_layouts_drivers_use():
     # float64 seconds since 1970 resolve about 0.24 us
     np.testing.assert_allclose(f.points.t_offset_ns, [0, 25e6, 50e6, 75e6], atol=500)
     assert not f.points.ring.any() and f.points.xyz.dtype == np.float32
+
+
+def test_exported_bags_carry_crcs_that_readers_check(exported, tmp_path: Path):
+    """rosbags' writer records no CRC (0); the export writes them, so that a flipped byte in a
+    chunk is an error in rosbags' and mcap's readers, not other points."""
+    import shutil
+    import zlib
+
+    from mcap.records import Chunk, DataEnd
+    from mcap.stream_reader import CRCValidationError, StreamReader
+
+    _, bags = exported
+    bag = bags / "linear-00000"
+    (storage,) = bag.glob("*.mcap")
+    raw = storage.read_bytes()
+    records = list(StreamReader(open(storage, "rb"), skip_magic=False, emit_chunks=True,
+                                validate_crcs=True).records)
+    chunks = [r for r in records if isinstance(r, Chunk)]
+    (end,) = [r for r in records if isinstance(r, DataEnd)]
+    assert chunks and all(c.uncompressed_crc == zlib.crc32(c.data) != 0 for c in chunks)
+    data_end_at = raw.rindex(b"\x0f" + (4).to_bytes(8, "little") + end.data_section_crc.to_bytes(4, "little"))
+    assert end.data_section_crc == zlib.crc32(raw[:data_end_at])  # magic up to the DataEnd record
+    # a flipped byte in the middle of the first chunk's records (the points of the first cloud)
+    at = raw.index(chunks[0].data[len(chunks[0].data) // 2:][:64]) + 10
+    bad = tmp_path / "bad" / bag.name
+    shutil.copytree(bag, bad)
+    flipped = bytearray(raw)
+    flipped[at] ^= 0x01
+    (bad / storage.name).write_bytes(bytes(flipped))
+    with pytest.raises(CRCValidationError, match="crc validation failed in Chunk"):
+        list(make_reader(open(bad / storage.name, "rb"), validate_crcs=True).iter_messages())
+    with pytest.raises(FormatError, match=r"bad/linear-00000: .*"):
+        ros2.import_bags(bad, ros2.POINTS, tmp_path / "ds")
+    assert not (tmp_path / "ds").exists()
