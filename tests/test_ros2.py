@@ -39,7 +39,8 @@ def exported(tmp_path_factory) -> tuple[Path, Path]:
 def _decoded(mcap_path: Path) -> dict[str, list]:
     out: dict[str, list] = {}
     with open(mcap_path, "rb") as f:
-        for schema, ch, _, msg in make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True).iter_decoded_messages():
+        reader = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+        for schema, ch, _, msg in reader.iter_decoded_messages():
             assert (schema.encoding, ch.message_encoding) == ("ros2msg", "cdr")
             out.setdefault(ch.topic, []).append((schema.name, msg))
     return out
