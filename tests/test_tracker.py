@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from skyscan.methods.association import Lifecycle, gated_assignment
-from skyscan.methods.correlation import CorrelationFilter
+from skyscan.methods.correlation import CorrelationFilter, Match
 from skyscan.methods.imm import IMMFilter
 from skyscan.methods.kalman import NCVFilter
 from skyscan.methods.tracker import Detected, NoMotion, Tracker
@@ -254,3 +254,54 @@ def test_the_correlation_filter_alone_keeps_a_track_measured_on_the_drone(motion
             assert t.status == "confirmed" and t.track_id == 1, k
             assert np.linalg.norm(t.position - pos) < 0.3, k
             assert tr.correlation.threshold <= t.score <= 1.0, k
+
+
+class _ScriptedSearch(CorrelationFilter):
+    """The real filter but for its search: each template finds the given (position, similarity)
+    pairs wherever it looks, so that a test sets what the assignment weighs."""
+
+    def __init__(self, found: dict, **kw):
+        super().__init__(**kw)
+        self.found = found
+
+    def search(self, template, points, centre):
+        return [Match(np.asarray(p, float), s, s, np.zeros_like(template))
+                for p, s in self.found[int(template.flat[0])]]
+
+
+def test_a_match_s_similarity_weighs_against_its_distance_in_the_assignment():
+    """Two confirmed tracks, A at x = 0 and B at x = 1 m, and two measurements, z1 at 0.8 m and z2
+    at 0.1 m (0.7 m apart: not merged). With sigma 0.5 m a new track's innovation covariance is
+    2 sigma^2 I = 0.5 I, so d2 = 2 |dx|^2: A-z1 1.28, A-z2 0.02, B-z1 0.08, B-z2 1.62. By distance
+    alone A takes z2 and B z1 (0.10 against 2.90). A's template looks like z1 (similarity 0.95)
+    and not z2 (0.6), B's the other way round; with weight 10 the costs are 1.28 + 0.5 + 1.62 + 0.5
+    = 3.90 for A-z1, B-z2 against 0.02 + 4 + 0.08 + 4 = 8.10: the shapes win."""
+    from skyscan.methods.tracker import _Track
+
+    z1, z2 = (0.8, 0.0, 5.0), (0.1, 0.0, 5.0)
+    found = {1: [(z1, 0.95), (z2, 0.6)], 2: [(z1, 0.6), (z2, 0.95)]}
+
+    def assigned(weight, found=found):
+        tr = Tracker(NCVFilter(), _ScriptedSearch(found, threshold=0.5), Lifecycle(3, 5),
+                     measurement_sigma_m=0.5, similarity_weight=weight)
+        tracks = []
+        for k, x in ((1, 0.0), (2, 1.0)):
+            template = np.full(tr.correlation.template_shape, float(k), np.float32)
+            tracks.append(_Track(k, tr.motion.initiate(np.array([x, 0.0, 5.0]), tr._R), template,
+                                 [True] * 3, 0, confirmed=True, measured=False))
+        tr._correlate(tracks, np.zeros((1, 3)))
+        assert [t.track_id for t in tracks if not t.measured] == [k for k in (1, 2) if not found[k]]
+        # each track's score is the similarity of the match it took; the update halves the way to
+        # it (prior and measurement covariances are both R: the gain is 1/2)
+        return {t.track_id: (t.score, round(float(t.state.x[0]), 9)) for t in tracks}
+
+    assert assigned(10.0) == {1: (0.95, 0.4), 2: (0.95, 0.55)}  # A to z1, B to z2
+    assert assigned(0.0) == {1: (0.6, 0.05), 2: (0.6, 0.9)}  # distance alone: A to z2, B to z1
+    # a weaker match of A 5 cm from z1 comes first: it is the same measurement (within merge_m),
+    # and A's better match to it is the one weighed and taken
+    twice = {**found, 1: [((0.75, 0.0, 5.0), 0.7)] + found[1]}
+    assert assigned(10.0, twice) == {1: (0.95, 0.4), 2: (0.95, 0.55)}
+    # within the distance gate (d2 = 2 * 2.1^2 = 8.82 <= 11.34) a weak match still counts, though
+    # its cost, 8.82 + 10 * 0.4 = 12.82, is past the gate of distance alone
+    far = {1: [((2.1, 0.0, 5.0), 0.6)], 2: []}
+    assert assigned(10.0, far) == {1: (0.6, 1.05), 2: (0.0, 1.0)}
