@@ -26,18 +26,18 @@ from .kalman import Gaussian, Innovation, axis_blocks, innovation, predict, upda
 
 def cv_matrices(dt: float, accel_psd: float) -> tuple[np.ndarray, np.ndarray]:
     """F and Q (9, 9) of the constant-velocity model in the (p, v, a) state."""
-    F = axis_blocks(np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]]), 3)
+    F = axis_blocks(np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]]))
     q = np.array([[dt ** 3 / 3, dt ** 2 / 2, 0.0], [dt ** 2 / 2, dt, 0.0], [0.0, 0.0, 0.0]])
-    return F, axis_blocks(accel_psd * q, 3)
+    return F, axis_blocks(accel_psd * q)
 
 
 def ca_matrices(dt: float, jerk_psd: float) -> tuple[np.ndarray, np.ndarray]:
     """F and Q (9, 9) of the constant-acceleration model (white jerk)."""
-    F = axis_blocks(np.array([[1.0, dt, dt ** 2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]]), 3)
+    F = axis_blocks(np.array([[1.0, dt, dt ** 2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]]))
     q = np.array([[dt ** 5 / 20, dt ** 4 / 8, dt ** 3 / 6],
                   [dt ** 4 / 8, dt ** 3 / 3, dt ** 2 / 2],
                   [dt ** 3 / 6, dt ** 2 / 2, dt]])
-    return F, axis_blocks(jerk_psd * q, 3)
+    return F, axis_blocks(jerk_psd * q)
 
 
 @dataclass(frozen=True, eq=False)

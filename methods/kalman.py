@@ -43,7 +43,7 @@ def position_matrix(n: int) -> np.ndarray:
     return H
 
 
-def axis_blocks(block: np.ndarray, order: int) -> np.ndarray:
+def axis_blocks(block: np.ndarray) -> np.ndarray:
     """Spread a per-axis (order, order) block over 3 axes in (position, velocity, ...) ordering.
 
     Entry ``block[i, j]`` couples derivative ``i`` and derivative ``j`` of the same axis; the result
@@ -54,12 +54,12 @@ def axis_blocks(block: np.ndarray, order: int) -> np.ndarray:
 
 def ncv_transition(dt: float) -> np.ndarray:
     """F (6, 6) of the NCV model over ``dt`` seconds."""
-    return axis_blocks(np.array([[1.0, dt], [0.0, 1.0]]), 2)
+    return axis_blocks(np.array([[1.0, dt], [0.0, 1.0]]))
 
 
 def ncv_process_noise(dt: float, accel_psd: float) -> np.ndarray:
     """Q (6, 6) of the NCV model: white acceleration of spectral density ``accel_psd`` (m²/s³)."""
-    return axis_blocks(accel_psd * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]]), 2)
+    return axis_blocks(accel_psd * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]]))
 
 
 def predict(state: Gaussian, F: np.ndarray, Q: np.ndarray) -> Gaussian:
