@@ -250,3 +250,45 @@ def test_the_incidence_cosine_of_a_scaled_object_is_the_world_angle(moving):
     normal_world = normal_local @ matrix_from_rotvec([0.0, 0.0, yaw]).T
     want = np.abs(np.einsum("ij,ij->i", normal_world, d))
     np.testing.assert_allclose(hits.cos_incidence[hit], want, atol=2e-3)
+
+
+def test_a_tie_keeps_the_hit_cast_first():
+    """Two surfaces at the same distance on a ray: the one cast first keeps it (nearer only
+    replaces), so the order objects are cast in decides ties, the same on every run."""
+    hits = raycast.Hits.empty(3)
+    f32 = lambda *v: np.array(v, np.float32)  # noqa: E731
+    hits.update(np.array([0, 1]), f32(5.0, 5.0), f32(0.5, 0.5), f32(0.3, 0.3), 1, 2)
+    hits.update(np.array([0, 1, 2]), f32(5.0, 4.0, 7.0), f32(1.0, 0.8, 0.6), f32(0.9, 0.8, 0.7), 7, 3)
+    assert hits.t.tolist() == [5.0, 4.0, 7.0]
+    assert hits.track_id.tolist() == [1, 7, 7] and hits.class_id.tolist() == [2, 3, 3]
+    np.testing.assert_array_equal(hits.cos_incidence, f32(0.5, 0.8, 0.6))
+    np.testing.assert_array_equal(hits.reflectivity, f32(0.3, 0.8, 0.7))
+
+
+@pytest.mark.parametrize("moving", [False, True], ids=["static", "moving"])
+def test_an_object_around_the_sensor_is_hit_by_every_ray(moving):
+    """A 6 m cube centred 1 m ahead of the sensor, which sits inside it (a hide, a canopy overhead,
+    a bird's wing at the window): every ray leaves through a wall, at t = min over the axes of the
+    wall it points at over its direction component, by both casting paths."""
+    from skyscan.generators.trajectories import Segment, Trajectory
+
+    from scenes import mesh_object
+
+    box = trimesh.creation.box(extents=(6.0, 6.0, 6.0))
+    traj = Trajectory((1.0, 0.0, 0.0), 0.0, 0.001 if moving else 0.0, 0.0, (Segment(10.0),) if moving else ())
+    obj = mesh_object(box, 1, "cube", traj)
+    assert obj.moving == moving
+    rays = sweep_rays(sensor_model("vlp16"), 10.0)
+    sweep = raycast.SweepGeometry.from_pose(rays, np.eye(4))
+    hits = raycast.Hits.empty(len(sweep.cast_directions))
+    if moving:
+        raycast.cast_moving(hits, obj, sweep, rays.t_offset_ns[:: rays.lasers] * 1e-9, 30.0)
+    else:
+        raycast.cast_statics([obj], sweep, 30.0)[0].apply(hits)
+    d = sweep.cast_directions.astype(np.float64)
+    lo, hi = np.array([-2.0, -3.0, -3.0]), np.array([4.0, 3.0, 3.0])
+    with np.errstate(divide="ignore"):
+        wall = np.where(d > 0, hi / d, np.where(d < 0, lo / d, np.inf))
+    want = wall.min(axis=1)  # (the cube moves 0.1 mm in a sweep)
+    assert np.isfinite(hits.t).all() and (hits.track_id == 1).all()
+    np.testing.assert_allclose(hits.t, want, atol=2e-4 if moving else 1e-5)
