@@ -212,6 +212,7 @@ def test_the_ground_is_hit_where_each_downward_ray_meets_z_0():
     np.testing.assert_allclose(hits.t[hit], want_t[hit], rtol=1e-6)
     np.testing.assert_allclose(hits.cos_incidence[hit], -d[hit, 2], rtol=1e-6)
     assert (hits.class_id[hit] == raycast.GROUND_CLASS).all() and (hits.track_id == 0).all()
+    assert (hits.reflectivity[hit] == np.float32(0.2)).all()  # the ground's, as config.py documents
 
 
 @pytest.mark.parametrize("moving", [False, True], ids=["static", "moving"])
