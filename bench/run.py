@@ -39,6 +39,7 @@ from skyscan.format import Dataset
 from skyscan.format.atomic import write_text
 from skyscan.format.predictions import PREDICTIONS_DIR, PredictionsInfo, PredictionsWriter
 from skyscan.frame import Frame
+from skyscan.numerics import numeric_platform
 from skyscan.registry import methods as registry
 from skyscan.results import FrameResult
 from skyscan.version import FORMAT_VERSION, __version__
@@ -145,7 +146,7 @@ def host_record() -> dict:
         pass
     return {"hostname": socket.gethostname(), "platform": platform.platform(),
             "python": platform.python_version(), "cpu": cpu, "cpu_count": os.cpu_count(),
-            "numpy": np.__version__}
+            "numpy": np.__version__, "numeric_platform": numeric_platform()}
 
 
 def code_record() -> dict:

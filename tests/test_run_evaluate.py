@@ -33,6 +33,7 @@ def test_run_folder(tiny_dataset: Path, tmp_path: Path, test_methods):
                                                                                    "seed": 3}
     assert doc["seeds"]["method"] == 3 and doc["dataset"]["seed"] == 0
     assert len(doc["dataset"]["sha256"]) == 64 and doc["host"]["cpu_count"] >= 1
+    assert doc["host"]["numeric_platform"].count("/") == 3  # which machine code made the floats
     assert len(doc["code"]["git_commit"]) == 40 and isinstance(doc["code"]["dirty"], bool)
     frames = {s.id: s.frames for s in ds.manifest.sequences}
     for sid in test_ids:

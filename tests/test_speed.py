@@ -16,10 +16,10 @@ import skyscan
 from skyscan.format import DatasetWriter
 from skyscan.generators import dataset as gen_dataset
 from skyscan.generators.presets import resolve
+from skyscan.numerics import numeric_platform
 from skyscan.version import __version__
 
 from conftest import write_dataset
-from numeric_platform import numeric_platform
 
 EXPECTED = Path(__file__).parent / "golden" / "tiny_sha256.json"
 

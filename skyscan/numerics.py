@@ -1,12 +1,13 @@
-"""Which machine code computes the generator's floats here: the key of the bit-for-bit pins.
+"""Which machine code computes skyscan's floats here (a dataset's, a run's): its numeric platform.
 
 The same preset, version and seed cast the same rays onto the same scenes on every machine, but the
 last bits of the floats depend on the code the libraries pick for the CPU at run time (measured on
 the pinned presets, every other field equal): Embree's ISA moves hit distances by a float32 unit
 or two (up to 4e-5 m with its SSE kernels), NumPy's AVX-512 loops move labels by ~1e-15, and
 OpenBLAS's kernel (SkylakeX on Intel, Haswell on AMD Zen 4, both AVX-512 machines) moves the labels
-of a tilted mount by ~1e-16. Pins of exact bytes are therefore kept per key; content is compared
-within float rounding everywhere.
+of a tilted mount by ~1e-16. So bit-for-bit equality is to be expected only between machines of
+one numeric platform: the tests keep their pins of exact bytes per platform, and a run records
+its platform beside its host (``run.yaml``'s ``host.numeric_platform``).
 """
 
 from __future__ import annotations
@@ -24,14 +25,19 @@ def _embree_isa(features: dict) -> str:
 
 
 def numeric_platform() -> str:
-    """``machine/embree ISA/NumPy's dispatch targets/BLAS kernel``, e.g.
-    ``x86_64/avx512/X86_V3+X86_V4+AVX512_ICL/Haswell``."""
-    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    """``machine/Embree's ISA/NumPy's dispatch targets/BLAS kernel``, e.g.
+    ``x86_64/avx512/X86_V3+X86_V4+AVX512_ICL/Haswell`` (Embree's is the widest target embreex
+    was built for that the CPU runs; ``unknown`` parts where a library does not say)."""
     from threadpoolctl import threadpool_info
+
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    except ImportError:  # a NumPy without these (private) tables
+        __cpu_dispatch__, __cpu_features__ = [], {}
 
     machine = platform.machine()
     isa = _embree_isa(__cpu_features__) if machine in ("x86_64", "AMD64") else machine
     simd = "+".join(t for t in __cpu_dispatch__ if __cpu_features__.get(t)) or "baseline"
-    blas = ",".join(sorted({str(i.get("architecture")) for i in threadpool_info()
+    blas = ",".join(sorted({str(i.get("architecture") or "unknown") for i in threadpool_info()
                             if i.get("user_api") == "blas"})) or "none"
     return f"{machine}/{isa}/{simd}/{blas}"
