@@ -158,8 +158,8 @@ def test_every_preset_is_pinned():
     pinned = json.loads(PINNED.read_text())
     keys = {k.split("@")[0] for k in pinned["content"]}
     assert keys == set(PRESETS), "pin the new or renamed presets: python tests/test_preset_content.py --write"
-    for platform_key, bits in pinned["bits"].items():
-        assert set(bits) == set(pinned["content"]), f"{platform_key}: bits pinned for other presets"
+    for platform_key, bits in pinned["bits"].items():  # a platform may lack a version's bits
+        assert set(bits) <= set(pinned["content"]), f"{platform_key}: bits of presets without content"
 
 
 def pin_failures(key: str, digests: dict, content: dict, pinned: dict, platform: str) -> list[str]:
@@ -177,8 +177,8 @@ def pin_failures(key: str, digests: dict, content: dict, pinned: dict, platform:
             out.append(f"{key} {sid}: the preset's scenes changed under the same dataset version "
                        f"({'; '.join(moved[:3])}); bump its dataset_version (and the suites pinning "
                        "it) if that was meant, else the change moved the scenes")
-    bits = pinned["bits"].get(platform)
-    if not out and bits is not None and digests != bits[key]:  # floats computed as a pinned machine did
+    bits = pinned["bits"].get(platform, {}).get(key)
+    if not out and bits is not None and digests != bits:  # floats computed as a pinned machine did
         out.append(f"{key}: the preset's floats moved in their last bits on {platform}, under the "
                    "same dataset version")
     return out
@@ -198,6 +198,7 @@ def test_bits_are_checked_only_on_their_platform():
     assert pin_failures(key, moved, content, pinned, "here") == [
         f"{key}: the preset's floats moved in their last bits on here, under the same dataset version"]
     assert pin_failures(key, moved, content, pinned, "elsewhere") == []
+    assert pin_failures(key, moved, content, {**pinned, "bits": {"here": {}}}, "here") == []
     assert pin_failures("tiny@99", digests, content, pinned, "here")[0].startswith(
         "tiny@99: no content pinned")
 
@@ -211,6 +212,25 @@ def test_the_numeric_platform_names_embree_s_isa_and_the_blas_kernel():
     assert _embree_isa({}) == "sse2"
     machine, isa, simd, blas = numeric_platform().split("/")
     assert machine and isa and simd and blas != "none"  # NumPy here links OpenBLAS
+
+
+def test_writing_keeps_another_platform_s_bits_only_where_the_content_is_unchanged(tmp_path: Path):
+    key, digests, content = preset_content("tiny")
+    sid = next(iter(content))
+    path = tmp_path / "pins.json"
+    moved = json.loads(json.dumps(content))
+    moved[sid][0]["points"] += 1
+    path.write_text(json.dumps({"content": {key: content, "range-sweep@1": moved},
+                                "bits": {"intel": {key: {sid: "a" * 64}, "range-sweep@1": {}},
+                                         "arm": {"tiny@0": {}}}}))
+    _write(path, ["tiny"])
+    doc = json.loads(path.read_text())
+    assert set(doc["content"]) == {key} and doc["bits"][numeric_platform()] == {key: digests}
+    assert doc["bits"]["intel"] == {key: {sid: "a" * 64}}  # the same content: its bits stay
+    assert "arm" not in doc["bits"]  # bits of a version no longer pinned go
+    path.write_text(json.dumps({"content": {key: moved}, "bits": {"intel": {key: {sid: "a" * 64}}}}))
+    _write(path, ["tiny"])
+    assert "intel" not in json.loads(path.read_text())["bits"]  # other content: other bits
 
 
 def _tiny_frames():
@@ -285,15 +305,15 @@ def test_the_content_pin_forgives_float_rounding_and_nothing_more():
     assert content_differences(pinned + pinned, pinned) == [f"{2 * len(pinned)} frames, pinned {len(pinned)}"]
 
 
-def _write() -> None:
-    old = json.loads(PINNED.read_text()) if PINNED.exists() else {"content": {}, "bits": {}}
+def _write(path: Path = PINNED, presets=PRESETS) -> None:
+    old = json.loads(path.read_text()) if path.exists() else {"content": {}, "bits": {}}
     here = numeric_platform()
     doc = {"_how": "per preset@dataset_version, the first 3 frames of the first train and test "
                    "sequence of each group (tests/test_preset_content.py): their content, compared "
                    "within float rounding on every machine, and the sha256 of their bits per numeric "
                    "platform (skyscan/numerics.py); rewrite only with a dataset_version bump",
            "content": {}, "bits": {here: {}}}
-    for name in PRESETS:
+    for name in presets:
         key, digests, content = preset_content(name)
         doc["content"][key] = content
         doc["bits"][here][key] = digests
@@ -301,9 +321,8 @@ def _write() -> None:
             if other != here and key in bits and old["content"].get(key) is not None and all(
                     not content_differences(content[s], old["content"][key][s]) for s in content):
                 doc["bits"].setdefault(other, {})[key] = bits[key]
-    doc["bits"] = {p: b for p, b in doc["bits"].items() if set(b) == set(doc["content"])}
-    PINNED.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
-    print(f"wrote {PINNED}: {len(PRESETS)} presets, bits for {', '.join(sorted(doc['bits']))}")
+    path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    print(f"wrote {path}: {len(presets)} presets, bits for {', '.join(sorted(doc['bits']))}")
 
 
 if __name__ == "__main__" and sys.argv[1:] == ["--write"]:
