@@ -222,10 +222,11 @@ def test_writing_keeps_another_platform_s_bits_only_where_the_content_is_unchang
     moved[sid][0]["points"] += 1
     path.write_text(json.dumps({"content": {key: content, "range-sweep@1": moved},
                                 "bits": {"intel": {key: {sid: "a" * 64}, "range-sweep@1": {}},
-                                         "arm": {"tiny@0": {}}}}))
+                                         "arm": {"tiny@0": {}},
+                                         numeric_platform(): {key: {sid: "b" * 64}}}}))
     _write(path, ["tiny"])
     doc = json.loads(path.read_text())
-    assert set(doc["content"]) == {key} and doc["bits"][numeric_platform()] == {key: digests}
+    assert set(doc["content"]) == {key} and doc["bits"][numeric_platform()] == {key: digests}  # new
     assert doc["bits"]["intel"] == {key: {sid: "a" * 64}}  # the same content: its bits stay
     assert "arm" not in doc["bits"]  # bits of a version no longer pinned go
     path.write_text(json.dumps({"content": {key: moved}, "bits": {"intel": {key: {sid: "a" * 64}}}}))
