@@ -154,3 +154,39 @@ def test_imm_without_measurements_relaxes_towards_the_chain_stationary_mix():
         state = flt.predict(state, DT)
     # mu_k = mu_0 M^k for a symmetric chain: P(CA) = (1 - (1 - 2p)^k) / 2 = (1 - 0.8^3) / 2
     assert state.mu[1] == pytest.approx((1 - 0.8 ** 3) / 2)
+
+
+def test_imm_initiate_by_hand():
+    """A new IMM track at z: position covariance R in both models, velocity sigma^2 in both,
+    acceleration sigma^2 in the CA model and none in the CV one; mode probabilities
+    (1 - init_ca_prob, init_ca_prob); the combination's mean z and zero velocity."""
+    flt = imm.IMMFilter(init_speed_sigma=4.0, init_accel_sigma=1.5, init_ca_prob=0.3)
+    z, Rz = np.array([1.0, -2.0, 3.0]), np.diag([0.01, 0.04, 0.09])
+    state = flt.initiate(z, Rz)
+    cv, ca = state.modes
+    for g in (cv, ca):
+        np.testing.assert_array_equal(g.x, [1.0, -2.0, 3.0, 0, 0, 0, 0, 0, 0])
+        np.testing.assert_array_equal(g.P[:3, :3], Rz)
+        np.testing.assert_array_equal(g.P[3:6, 3:6], np.eye(3) * 16.0)
+    np.testing.assert_array_equal(ca.P[6:, 6:], np.eye(3) * 2.25)
+    assert not cv.P[6:, :].any() and not cv.P[:, 6:].any()  # CV holds no acceleration
+    assert not (ca.P - np.diag(np.diag(ca.P))).any()  # nothing coupled at the start
+    np.testing.assert_allclose(state.mu, [0.7, 0.3])
+    np.testing.assert_allclose(state.x, ca.x, atol=1e-15)
+    # both means equal: the mixture's covariance is the weighted one, 0.3 * 2.25 in acceleration
+    np.testing.assert_allclose(state.P, 0.7 * cv.P + 0.3 * ca.P)
+
+
+def test_imm_mode_weights_survive_a_measurement_both_models_find_unlikely():
+    """A measurement 2 km off: both models' log-likelihoods are below -1e6, whose exponentials are
+    0 in floating point; the weights are taken relative to the larger one, so they stay finite,
+    sum to 1, and go to the model whose own Kalman update finds the measurement likelier (they
+    differ by thousands in log-likelihood: the other's weight is exp(-thousands) = 0)."""
+    flt = imm.IMMFilter()
+    state = flt.predict(flt.initiate(np.zeros(3), R), DT)
+    z = np.array([2000.0, 0.0, 0.0])
+    updated, _ = flt.update(state, z, R)
+    ll = np.array([kalman.update(g, z, R)[1].loglik for g in state.modes])
+    assert (ll < -1e6).all() and abs(ll[0] - ll[1]) > 1000
+    assert np.isfinite(updated.mu).all()
+    np.testing.assert_array_equal(updated.mu, np.eye(2)[np.argmax(ll)])
