@@ -190,3 +190,29 @@ def test_imm_mode_weights_survive_a_measurement_both_models_find_unlikely():
     assert (ll < -1e6).all() and abs(ll[0] - ll[1]) > 1000
     assert np.isfinite(updated.mu).all()
     np.testing.assert_array_equal(updated.mu, np.eye(2)[np.argmax(ll)])
+
+
+def test_a_turn_from_a_heading_along_y_by_hand():
+    # heading +y at 1 m/s, turning left at 1 rad/s for a quarter turn: ends at (-1, 1), heading -x
+    x = ukf.coordinated_turn(np.array([0, 0, 2.0, 0, 1.0, 0, 1.0]), np.pi / 2)
+    assert np.allclose(x, [-1, 1, 2, -1, 0, 0, 1.0])
+    # and turning right (-0.5 rad/s, radius 2 m) for a half turn: ends at (4, 0), heading -y
+    x = ukf.coordinated_turn(np.array([0, 0, 0, 0, 1.0, 0, -0.5]), 2 * np.pi)
+    assert np.allclose(x, [4, 0, 0, 0, -1, 0, -0.5])
+
+
+@pytest.mark.parametrize("kappa", [0.0, 1.0, -4.0])
+def test_sigma_point_weights_match_filterpy_for_any_kappa(kappa):
+    wm, wc, lam = ukf.merwe_weights(7, 0.5, 2.0, kappa)
+    points = MerweScaledSigmaPoints(7, alpha=0.5, beta=2.0, kappa=kappa)
+    np.testing.assert_allclose(wm, points.Wm)
+    np.testing.assert_allclose(wc, points.Wc)
+    assert lam == pytest.approx(0.25 * (7 + kappa) - 7)
+
+
+def test_ukf_initiate_by_hand():
+    flt = ukf.UKFCoordinatedTurn(init_speed_sigma=4.0, init_turn_sigma=0.2)
+    z, Rz = np.array([1.0, -2.0, 3.0]), np.diag([0.01, 0.04, 0.09])
+    g = flt.initiate(z, Rz)
+    np.testing.assert_array_equal(g.x, [1.0, -2.0, 3.0, 0, 0, 0, 0])
+    np.testing.assert_allclose(g.P, np.diag([0.01, 0.04, 0.09, 16.0, 16.0, 16.0, 0.04]))
