@@ -17,7 +17,7 @@ from mcap.writer import CompressionType, Writer
 from skyscan.errors import CorruptFileError, FormatError, ManifestError, SchemaError
 from skyscan.format import Dataset, SequenceReader, validate_dataset
 
-from conftest import make_frames, resave_mcap
+from conftest import make_frames, resave_mcap, write_dataset
 
 
 def _resave(src: Path, dst: Path, compression: str = "none", replace=None) -> None:
@@ -476,3 +476,14 @@ def test_verify_refuses_two_messages_of_a_topic_at_one_time(dataset: Path, tmp_p
         with pytest.raises(FormatError, match=r"again.mcap: /tf message 3 at 1100000000 ns is not after "
                                               r"the one before \(1100000000 ns\)"):
             r.verify()
+
+
+def test_an_edited_config_names_its_one_file_without_an_ellipsis(tmp_path: Path):
+    root = write_dataset(tmp_path / "one", n_sequences=1, n_frames=2)
+    report = validate_dataset(root)
+    assert report.ok and (report.sequences, report.frames) == (1, 2)
+    manifest = root / "dataset.yaml"
+    manifest.write_text(manifest.read_text().replace("handmade: true", "handmade: false", 1))
+    assert validate_dataset(root).problems == [
+        f"{manifest}: its config is not the config.yaml that 1 sequence file(s) were written from "
+        "(seq000.mcap); the manifest was edited or damaged"]
