@@ -113,6 +113,13 @@ def test_a_failed_write_leaves_no_file(tmp_path: Path):
             w.write(_result(200, 5, 0))
             w.write(_result(100, 5, 1))
     assert list(tmp_path.iterdir()) == []
+    with pytest.raises(ValueError, match="must increase, got 200 after 200"):  # strictly
+        with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:
+            w.write(_result(200, 5, 0))
+            w.write(_result(200, 5, 1))
+    with PredictionsWriter(path, PredictionsInfo("seq", "m")) as w:  # a first frame at t = 0
+        w.write(_result(0, 5, 0))
+    assert [r.timestamp_ns for r in read_predictions(path)[1]] == [0]
 
 
 def test_bad_files_are_one_clear_error(tmp_path: Path, dataset: Path):
