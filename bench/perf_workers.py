@@ -7,6 +7,13 @@ alike. Besides the speed-up per pair, it reports what bounds it (Amdahl): the st
 process that imports the generator (``python -c "import ..."``, timed the same way), which every
 run pays once whatever its worker count, and the per-process warm-up (tree and drone pools, their
 Embree structures), which every worker pays again.
+
+And what the machine itself gives W processes at that moment, measured in the same repetition:
+one copy of a fixed CPU-bound job alone (:func:`reference_work`: Embree casts of an HDL-64E sweep at
+a tree and NumPy work on the rays, like a generate worker's) against W copies started together,
+``machine_speedup = W * alone / together``. The shared 2-core machines here do not always run two
+processes at twice the speed of one (their vCPUs share hosts); ``speedup_vs_machine`` is the
+pool's speed-up over the machine's, per repetition.
 """
 
 from __future__ import annotations
@@ -26,6 +33,9 @@ from skyscan.errors import ConfigError, SkyscanError
 from ..generators.presets import resolve
 from .perf import spread
 
+#: The reference job, as a command: what W processes of this kind can gain here, now.
+_REFERENCE = "from skyscan.bench.perf_workers import reference_work; reference_work()"
+
 #: What a generate run imports before its first scene.
 _STARTUP = ("import skyscan.bench.cli, skyscan.generators.dataset, skyscan.generators.presets, "
             "embreex.rtcore_scene")
@@ -44,6 +54,48 @@ def _run(cmd: list[str]) -> tuple[float, float]:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+def _run_together(cmd: list[str], copies: int) -> float:
+    """Wall seconds of ``copies`` processes of ``cmd`` started together, until the last ends."""
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for _ in range(copies)]
+    errors = [p.communicate()[1] for p in procs]
+    wall = time.perf_counter() - t0
+    for p, err in zip(procs, errors):
+        if p.returncode != 0:
+            last = (err.strip().splitlines() or ["(no message)"])[-1]
+            raise SkyscanError(f"perf workers: the reference job failed (exit {p.returncode}): {last}")
+    return wall
+
+
+def reference_work(casts: int = 200) -> int:
+    """A fixed CPU-bound job of a generate worker's kind, about 1.5 s here: an Embree scene of one
+    tree (seed 0), ``casts`` casts of a whole HDL-64E sweep at it from 8 m, and NumPy work on the
+    hits and on every ray after each cast. Returns the hits, so nothing is optimised away."""
+    import numpy as np
+    from threadpoolctl import threadpool_limits
+
+    from ..generators import meshes, raycast
+    from ..generators.sensors import sensor_model, sweep_rays
+    from ..generators.sweep import SweepGeometry
+
+    with threadpool_limits(1):  # as a generate worker runs
+        em = raycast.EmbreeMesh(meshes.tree(np.random.default_rng(0), 8.0, 2.5, 40.0))
+        pose = np.eye(4)
+        pose[:3, 3] = (-8.0, 0.0, 2.0)
+        d = np.ascontiguousarray(SweepGeometry.from_pose(sweep_rays(sensor_model("hdl64e"), 10.0),
+                                                         pose).cast_directions, np.float32)
+        o = np.broadcast_to(pose[:3, 3].astype(np.float32), d.shape).copy()
+        hits = 0
+        for _ in range(casts):
+            idx, t, _ = em.cast(o, d, 100.0)
+            hits += len(idx)
+            np.sort(np.linalg.norm(o[idx] + d[idx] * t[:, None], axis=1))
+            w = d * np.float32(1.0001)
+            np.sqrt((w * w).sum(axis=1))
+    return hits
+
+
 def perf_workers(preset: str = "paper", workers: int = 2, repeat: int = 3) -> dict:
     """Interleaved ``generate`` runs with 1 and ``workers`` workers; see the module docstring."""
     if workers < 2:
@@ -53,6 +105,7 @@ def perf_workers(preset: str = "paper", workers: int = 2, repeat: int = 3) -> di
     cpu: dict[int, list[float]] = {1: [], workers: []}
     startup: list[float] = []
     speedup: list[float] = []
+    machine: list[float] = []  # what the machine gave `workers` copies of the reference job
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeat):
             startup.append(_run([sys.executable, "-c", _STARTUP])[0])
@@ -66,6 +119,14 @@ def perf_workers(preset: str = "paper", workers: int = 2, repeat: int = 3) -> di
                 wall[w].append(got[w][0])
                 cpu[w].append(got[w][1])
             speedup.append(got[1][0] / got[workers][0])
+            reference = [sys.executable, "-c", _REFERENCE]
+            print(f"perf workers: run {r + 1}/{repeat}, the reference job alone and {workers} at once ...",
+                  file=sys.stderr)
+            if r % 2 == 0:
+                alone, together = _run(reference)[0], _run_together(reference, workers)
+            else:
+                together, alone = _run_together(reference, workers), _run(reference)[0]
+            machine.append(workers * alone / together)
     s, t1 = statistics.median(startup), statistics.median(wall[1])
     # Amdahl: the start-up is paid once; the rest, at best, splits evenly over the workers
     bound = t1 / (s + (t1 - s) / workers)
@@ -75,5 +136,7 @@ def perf_workers(preset: str = "paper", workers: int = 2, repeat: int = 3) -> di
         "cpu_s": {str(k): spread(v) for k, v in cpu.items()},
         "startup_s": spread(startup),
         "speedup_bound_from_startup": bound,
+        "machine_speedup": spread(machine),
+        "speedup_vs_machine": spread([a / b for a, b in zip(speedup, machine)]),
         "load_average": list(os.getloadavg()),
     }

@@ -150,25 +150,45 @@ def test_perf_workers_alternates_whole_generate_runs_and_derives_its_figures(mon
     # the timings scripted, so the figures can be derived by hand (the real ones depend on load)
     from skyscan.bench import perf_workers as pw
 
-    walls = iter([0.5, 4.0, 2.5, 0.7, 2.0, 5.0])  # start-up, then the two runs, per repetition
+    # per repetition: start-up, the two generate runs, the reference job alone
+    walls = iter([0.5, 4.0, 2.5, 1.0, 0.7, 2.0, 5.0, 1.2])
+    together = iter([1.25, 1.0])  # the reference job, two copies at once
     calls = []
 
     def fake_run(cmd):
         calls.append(cmd)
         return next(walls), 1.0
 
+    def fake_together(cmd, copies):
+        calls.append(("together", copies, cmd))
+        return next(together)
+
     monkeypatch.setattr(pw, "_run", fake_run)
+    monkeypatch.setattr(pw, "_run_together", fake_together)
     res = pw.perf_workers("tiny", workers=2, repeat=2)
     runs = [c for c in calls if "generate" in c]
     assert [c[c.index("--workers") + 1] for c in runs] == ["1", "2", "2", "1"]  # the order flips
     assert all(c[:4] == [sys.executable, "-m", "skyscan.bench.cli", "generate"] and "tiny" in c for c in runs)
     assert len({c[c.index("--out") + 1] for c in runs}) == 2  # one folder per worker count
+    reference = [sys.executable, "-c", pw._REFERENCE]
+    assert [c for c in calls if "generate" not in c and c[-1] != pw._STARTUP] == [
+        reference, ("together", 2, reference), ("together", 2, reference), reference]  # flips too
     assert res["wall_s"]["1"] == {"min": 4.0, "median": 4.5, "max": 5.0}
     assert res["wall_s"]["2"] == {"min": 2.0, "median": 2.25, "max": 2.5}
     assert res["speedup"] == {"min": 1.6, "median": 2.05, "max": 2.5}  # 4 / 2.5 and 5 / 2, per pair
     assert res["startup_s"]["median"] == pytest.approx(0.6)
     # Amdahl: 0.6 s once, the other 3.9 s over 2 workers -> 4.5 / 2.55
     assert res["speedup_bound_from_startup"] == pytest.approx(4.5 / 2.55)
+    # the machine: 2 * 1.0 / 1.25 = 1.6 and 2 * 1.2 / 1.0 = 2.4; the pool over it 1.6 / 1.6, 2.5 / 2.4
+    assert res["machine_speedup"] == pytest.approx({"min": 1.6, "median": 2.0, "max": 2.4})
+    assert res["speedup_vs_machine"] == pytest.approx({"min": 1.0, "median": (1 + 2.5 / 2.4) / 2,
+                                                       "max": 2.5 / 2.4})
+
+
+def test_the_reference_job_is_fixed_work():
+    from skyscan.bench.perf_workers import reference_work
+
+    assert reference_work(casts=2) == 2 * reference_work(casts=1) > 500  # the same hits each cast
 
 
 def test_perf_workers_times_whole_generate_runs_both_ways():
@@ -178,6 +198,9 @@ def test_perf_workers_times_whole_generate_runs_both_ways():
     one, two = res["wall_s"]["1"]["median"], res["wall_s"]["2"]["median"]
     assert res["speedup"]["median"] == pytest.approx(one / two)
     assert one > 0 and two > 0 and res["startup_s"]["min"] > 0
+    assert res["machine_speedup"]["median"] > 0  # the reference job ran, alone and twice at once
+    assert res["speedup_vs_machine"]["median"] == pytest.approx(res["speedup"]["median"]
+                                                                / res["machine_speedup"]["median"])
     assert res["cpu_s"]["1"]["median"] > 0 and res["cpu_s"]["2"]["median"] > 0
 
 
