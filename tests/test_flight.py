@@ -104,6 +104,11 @@ def test_piecewise_acceleration_by_hand():
     t = np.linspace(0.01, 2.5, 40)
     fd = (tr.position(t + 1e-6) - tr.position(t - 1e-6)) / 2e-6
     np.testing.assert_allclose(fd, tr.velocity(t), atol=1e-5)
+    # heading north, accelerating (2, -1): after 1 s the velocity is (2, 0), heading east; the yaw
+    # follows the velocity inside a step, not the step's first heading
+    turn = PiecewiseAccel(np.array([0.0]), np.array([[0.0, 0, 5]]), np.array([[0.0, 1, 0]]),
+                          np.array([[2.0, -1, 0]]))
+    np.testing.assert_allclose(turn.heading([0.0, 1.0]), [np.pi / 2, 0.0], atol=1e-12)
 
 
 def test_a_hovering_climb_keeps_the_last_heading():
