@@ -94,7 +94,8 @@ class Trajectory:
     @property
     def is_static(self) -> bool:
         return self.speed_mps == 0 and self.climb_mps == 0 and all(
-            s.accel_mps2 == 0 and s.climb_accel_mps2 == 0 for s in self.segments)
+            s.accel_mps2 == 0 and s.climb_accel_mps2 == 0 and s.turn_rate_rps == 0
+            for s in self.segments)
 
     def _eval(self, t):
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))

@@ -173,3 +173,27 @@ def test_printed_config_is_complete_and_resolves_to_itself(tmp_path, capsys):
     path.write_text(capsys.readouterr().out)
     again, preset = resolve(path)
     assert preset == "" and config_sha256(again) == config_sha256(resolve("quick")[0])
+
+
+def test_a_lift_off_a_start_from_rest_or_a_turn_in_place_is_not_static():
+    """An object at rest whose segments accelerate or turn moves: straight up at 1 m/s²
+    (z = 2 + t²/2), along its heading at 2 m/s² (x = t²), or yawing in place at 0.5 rad/s (a
+    hovering drone turning: yaw 1 rad after 2 s, in its label as in its cast); only rest with no
+    acceleration and no turn is static."""
+    from skyscan.generators.meshes import drone
+    from skyscan.generators.scene import SceneObject
+
+    up = Trajectory((0, 0, 2.0), 0.0, 0.0, 0.0, (Segment(4.0, climb_accel_mps2=1.0),))
+    ahead = Trajectory((0, 0, 2.0), 0.0, 0.0, 0.0, (Segment(4.0, accel_mps2=2.0),))
+    turning = Trajectory((0, 0, 2.0), 0.0, 0.0, 0.0, (Segment(4.0, turn_rate_rps=0.5),))
+    still = Trajectory((0, 0, 2.0), 0.3, 0.0, 0.0, (Segment(4.0),))
+    assert not up.is_static and not ahead.is_static and not turning.is_static and still.is_static
+    np.testing.assert_allclose(up.position([2.0])[0], (0, 0, 4.0), atol=1e-12)
+    np.testing.assert_allclose(ahead.position([2.0])[0], (4.0, 0, 2.0), atol=1e-12)
+    obj = SceneObject(1, drone(np.random.default_rng(0), 0.5), turning)
+    assert obj.moving
+    centre, _, yaw, vel = obj.box(2.0)
+    assert yaw == pytest.approx(1.0) and not vel.any()
+    R, c = obj.pose([2.0])
+    np.testing.assert_allclose(R[0][:2, :2], [[np.cos(1.0), -np.sin(1.0)], [np.sin(1.0), np.cos(1.0)]])
+    assert SceneObject(2, obj.mesh, still).box(2.0)[2] == pytest.approx(0.3)
