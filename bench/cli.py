@@ -93,11 +93,23 @@ def _cmd_protocol(args: argparse.Namespace) -> int:
     return run_protocol_cli(args)
 
 
+class _Version(argparse.Action):
+    """``--version``: the numeric platform is looked up only when asked for."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from skyscan.numerics import numeric_platform
+
+        print(f"skyscan {__version__} (dataset format {FORMAT_VERSION}; numeric platform "
+              f"{numeric_platform()})")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="skyscan", description="Drone detection and tracking in "
                                 "ground-based LiDAR: datasets, methods, metrics, benchmarks.")
-    p.add_argument("--version", action="version",
-                   version=f"skyscan {__version__} (dataset format {FORMAT_VERSION})")
+    p.add_argument("--version", action=_Version, nargs=0,
+                   help="show skyscan's version, the dataset format's and this machine's numeric "
+                        "platform (datasets and runs agree bit for bit only within one), and exit")
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("-v", "--verbose", action="store_true", help="show tracebacks on errors")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")

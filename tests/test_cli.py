@@ -69,3 +69,14 @@ def test_a_command_line_value_reads_as_written(text, value):
 
     got = parse_value(text, "--param")
     assert got == value and type(got) is type(value)
+
+
+def test_version_names_the_format_and_the_numeric_platform(capsys):
+    from skyscan.numerics import numeric_platform
+    from skyscan.version import FORMAT_VERSION, __version__
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out == (f"skyscan {__version__} (dataset format {FORMAT_VERSION}; "
+                                       f"numeric platform {numeric_platform()})\n")
