@@ -197,3 +197,12 @@ def test_a_lift_off_a_start_from_rest_or_a_turn_in_place_is_not_static():
     R, c = obj.pose([2.0])
     np.testing.assert_allclose(R[0][:2, :2], [[np.cos(1.0), -np.sin(1.0)], [np.sin(1.0), np.cos(1.0)]])
     assert SceneObject(2, obj.mesh, still).box(2.0)[2] == pytest.approx(0.3)
+
+
+def test_a_trajectory_s_heading_turns_with_its_segments():
+    """Heading 0.3 rad, turning at 0.5 rad/s for 2 s, then straight: 0.8 rad after 1 s, 1.3 after."""
+    tr = Trajectory((0, 0, 0.0), 0.3, 5.0, 0.0, (Segment(2.0, turn_rate_rps=0.5),))
+    np.testing.assert_allclose(tr.heading([0.0, 1.0, 2.0, 3.0]), [0.3, 0.8, 1.3, 1.3], atol=1e-12)
+    np.testing.assert_allclose(tr.heading([1.0]), tr.state([1.0])[1])
+    v = tr.velocity([3.0])[0]
+    np.testing.assert_allclose(v, (5 * np.cos(1.3), 5 * np.sin(1.3), 0.0), atol=1e-12)
