@@ -261,3 +261,15 @@ def test_exported_bags_carry_crcs_that_readers_check(exported, tmp_path: Path):
     with pytest.raises(FormatError, match=r"bad/linear-00000: .*"):
         ros2.import_bags(bad, ros2.POINTS, tmp_path / "ds")
     assert not (tmp_path / "ds").exists()
+
+
+def test_an_export_that_fails_while_sealing_leaves_no_bag(exported, tmp_path: Path, monkeypatch):
+    data, _ = exported
+
+    def fail(path):
+        raise FormatError(f"{path}: sealing failed")
+
+    monkeypatch.setattr(ros2, "seal_crcs", fail)
+    with pytest.raises(FormatError, match="sealing failed"):
+        ros2.export_dataset(data, tmp_path / "bags")
+    assert not (tmp_path / "bags").exists() or list((tmp_path / "bags").iterdir()) == []

@@ -140,11 +140,11 @@ def export_sequence(seq, bag: Path) -> int:
     n = 0
     try:
         n = _write_bag(seq, tmp, ts, build)
+        for storage in tmp.glob("*.mcap"):
+            seal_crcs(storage)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    for storage in tmp.glob("*.mcap"):
-        seal_crcs(storage)
     tmp.rename(bag)  # a bag folder appears only once its metadata.yaml is written
     staging.rmdir()
     return n
