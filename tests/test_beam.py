@@ -193,3 +193,22 @@ def test_a_bad_beam_config_is_one_error_naming_the_key(tmp_path):
     path.write_text("preset: tiny\nsensor:\n  beam: {divergence_mrad: 2.0, subrays: 0}\n")
     with pytest.raises(ConfigError, match=r"bad.yaml: .*subrays must be in \[1, 256\], got 0"):
         resolve(path)
+
+
+@pytest.mark.parametrize("subrays", [1, 2, 3])
+def test_any_sub_ray_count_from_two_casts_a_footprint(subrays):
+    """The config takes 1 to 256 sub-rays: 1 is the bare ray (the footprint needs two at least),
+    and from 2 on every ray is cast as that many sub-rays within the divergence cone."""
+    rays = sweep_rays(sensor_model("vlp16"), 10.0)
+    sweep = SweepGeometry.from_pose(rays, np.eye(4), 2e-3, subrays)
+    n = len(sweep.directions)
+    assert sweep.fan == subrays and sweep.cast_directions.shape == (n * subrays, 3)
+    sub = sweep.cast_directions.reshape(n, subrays, 3).astype(np.float64)
+    axis = sweep.directions.astype(np.float64)[:, None, :]
+    ang = np.arcsin(np.clip(np.linalg.norm(np.cross(sub, axis), axis=2), 0, 1))
+    if subrays == 1:
+        np.testing.assert_array_equal(sweep.cast_directions, sweep.directions)
+    else:
+        assert ang.max() <= 1e-3 + 2e-6 and ang.max() > 0.5e-3  # spread over the 2 mrad cone
+    np.testing.assert_array_equal(sweep.sub_indices(np.array([0, 5])),
+                                  np.concatenate([np.arange(subrays), 5 * subrays + np.arange(subrays)]))
