@@ -206,3 +206,38 @@ def test_a_trajectory_s_heading_turns_with_its_segments():
     np.testing.assert_allclose(tr.heading([1.0]), tr.state([1.0])[1])
     v = tr.velocity([3.0])[0]
     np.testing.assert_allclose(v, (5 * np.cos(1.3), 5 * np.sin(1.3), 0.0), atol=1e-12)
+
+
+def test_boxes_overlap_by_hand():
+    """The layout tests' oracle: two boxes overlap when they come closer than the margin on every
+    axis at once."""
+    a = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
+    near = a + [1.2, 0.0, 0.0]  # 0.2 m apart along x, overlapping along y and z
+    assert boxes_overlap(a, near, 0.3) and boxes_overlap(near, a, 0.3)
+    assert not boxes_overlap(a, near, 0.1) and not boxes_overlap(near, a, 0.1)
+    assert boxes_overlap(a, a + [0.5, 0.5, 0.5], 0.0)  # overlapping outright
+    assert not boxes_overlap(a, a + [0.5, 0.5, 1.5], 0.3)  # 0.5 m apart along z alone
+
+
+def test_world_vertices_are_the_scaled_turned_and_moved_mesh():
+    """What the bare-cast reference of `skyscan perf generate` casts at: a cube of side 1 at scale
+    2, yawed 90 degrees at (10, 0, 1), puts its local corner (0.5, 0.5, 0.5) at
+    Rz(90°) (1, 1, 1) + (10, 0, 1) = (9, 1, 2); flying along its heading (+y) at 3 m/s, 2 s later at
+    (9, 7, 2)."""
+    import dataclasses
+
+    import trimesh
+
+    from scenes import mesh_object
+
+    cube = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    for speed, t, want in ((0.0, 0.0, (9.0, 1.0, 2.0)), (3.0, 2.0, (9.0, 7.0, 2.0))):
+        obj = dataclasses.replace(mesh_object(cube, 1, "cube", Trajectory((10.0, 0.0, 1.0), np.pi / 2, speed)),
+                                  scale=2.0)
+        assert obj.moving == (speed > 0)
+        corner = int(np.argmax(obj.mesh.vertices @ [1.0, 1.0, 1.0]))
+        np.testing.assert_allclose(obj.mesh.vertices[corner], (0.5, 0.5, 0.5))
+        got = obj.world_vertices(t)
+        assert got.shape == obj.mesh.vertices.shape
+        np.testing.assert_allclose(got[corner], want, atol=1e-12)
+        np.testing.assert_allclose(obj.world_vertices()[corner], (9.0, 1.0, 2.0), atol=1e-12)  # t = 0
