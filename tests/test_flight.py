@@ -177,3 +177,41 @@ def test_generated_drones_of_a_minute_keep_their_1_m_band_and_the_field(scenario
             z = o.trajectory.position(t)[:, 2]
             assert z.min() >= 5.5 - 1e-9 and z.max() <= 6.5 + 1e-9
             assert np.all(np.abs(b[:, :, :2]) <= 25.0 + 1e-9) and np.all(b[:, 0, 2] > 0.0)
+
+
+def test_a_maneuver_heading_out_of_the_field_turns_towards_its_centre():
+    """Near the field's edge at 10 m/s, where 2 s ahead is outside and the heading is more than 60
+    degrees off the centre's direction: whatever leg the programme drew, it turns towards the
+    centre at the fastest rate, 60 deg/s * 0.2 s, and holds its height. The side is the shorter
+    way round (the sign of heading x inward):
+    - from (24, 3) heading +x, the centre is behind and to the right: a right turn;
+    - from (24, 0) heading +x, it is dead behind (cross 0): a left turn, by convention;
+    - from (24, 3) heading 0.4 rad, it lies 164 degrees to the left: a left turn;
+    - from (24, 10) heading +y, it is 113 degrees to the left (heading only 90 degrees off it,
+      but still not within 60): a left turn."""
+    turn = np.deg2rad(60.0) * 0.2
+    for p, heading, side in (((24.0, 3.0, 4.0), 0.0, -1.0), ((24.0, 0.0, 4.0), 0.0, 1.0),
+                             ((24.0, 3.0, 4.0), 0.4, 1.0), ((24.0, 10.0, 4.0), np.pi / 2, 1.0)):
+        v = 10.0 * np.array([np.cos(heading), np.sin(heading), 0.0])
+        want = heading + side * turn
+        for seed in range(5):
+            cmd = maneuver_command(np.random.default_rng(seed), 10.0, heading, (2.0, 15.0),
+                                   np.deg2rad((20.0, 60.0)), (0.5, 1.5), BOX, 0.2)
+            got = cmd(0.0, np.array(p), v)
+            np.testing.assert_allclose(got, (10 * np.cos(want), 10 * np.sin(want), 0.0), atol=1e-12)
+
+
+def test_a_maneuver_climbs_towards_the_middle_of_the_band_from_its_edges():
+    """The band is 3-5 m (middle 4 m): from 4.6 m (past a quarter of the band from the middle) a
+    climbing leg descends, from 3.4 m it climbs, at 0.5-1.5 m/s."""
+    box = FlightBox(BOX.lo, BOX.hi, BOX.brake_mps2)
+    for z, sign in ((4.6, -1.0), (3.4, 1.0)):
+        climbs = []
+        for seed in range(40):
+            cmd = maneuver_command(np.random.default_rng(seed), 5.0, 0.0, (2.0, 15.0),
+                                   np.deg2rad((20.0, 60.0)), (0.5, 1.5), box, 0.2)
+            vz = cmd(0.0, np.array([0.0, 0.0, z]), np.array([5.0, 0.0, 0.0]))[2]
+            if vz != 0:
+                climbs.append(vz)
+        assert len(climbs) >= 5  # a quarter of the legs climb
+        assert all(0.5 <= sign * v <= 1.5 for v in climbs), climbs
