@@ -215,3 +215,18 @@ def test_a_maneuver_climbs_towards_the_middle_of_the_band_from_its_edges():
                 climbs.append(vz)
         assert len(climbs) >= 5  # a quarter of the legs climb
         assert all(0.5 <= sign * v <= 1.5 for v in climbs), climbs
+
+
+def test_a_maneuver_already_heading_inwards_is_left_to_its_leg():
+    """From (24, 20) at 15 m/s heading 170 degrees, 2 s ahead is outside (y = 25.2 m past 24.4),
+    but the heading is within 60 degrees of the centre's direction (220 degrees): no avoiding turn
+    (which would be 40 deg/s * 0.2 s = 8 degrees to the left); the leg drawn decides."""
+    heading = np.deg2rad(170.0)
+    v = 15.0 * np.array([np.cos(heading), np.sin(heading), 0.0])
+    avoid = heading + np.deg2rad(40.0) * 0.2
+    avoided = (15 * np.cos(avoid), 15 * np.sin(avoid), 0.0)
+    for seed in range(20):
+        cmd = maneuver_command(np.random.default_rng(seed), 15.0, heading, (2.0, 15.0),
+                               np.deg2rad((20.0, 40.0)), (0.5, 1.5), BOX, 0.2)
+        got = cmd(0.0, np.array([24.0, 20.0, 4.0]), v)
+        assert not np.allclose(got, avoided, atol=1e-9)
