@@ -97,7 +97,7 @@ class _Version(argparse.Action):
     """``--version``: the numeric platform is looked up only when asked for."""
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from skyscan.numerics import numeric_platform
+        from .numerics import numeric_platform
 
         print(f"skyscan {__version__} (dataset format {FORMAT_VERSION}; numeric platform "
               f"{numeric_platform()})")

@@ -39,13 +39,13 @@ from skyscan.format import Dataset
 from skyscan.format.atomic import write_text
 from skyscan.format.predictions import PREDICTIONS_DIR, PredictionsInfo, PredictionsWriter
 from skyscan.frame import Frame
-from skyscan.numerics import numeric_platform
 from skyscan.registry import methods as registry
 from skyscan.results import FrameResult
 from skyscan.version import FORMAT_VERSION, __version__
 
 from .checks import file_above
 from .fit_cache import fit_key, load_fitted, save_fitted
+from .numerics import numeric_platform
 from .plain import plain
 from .progress import progress
 

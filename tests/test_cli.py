@@ -72,7 +72,7 @@ def test_a_command_line_value_reads_as_written(text, value):
 
 
 def test_version_names_the_format_and_the_numeric_platform(capsys):
-    from skyscan.numerics import numeric_platform
+    from skyscan.bench.numerics import numeric_platform
     from skyscan.version import FORMAT_VERSION, __version__
 
     with pytest.raises(SystemExit) as e:

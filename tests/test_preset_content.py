@@ -10,7 +10,7 @@ which also carry versions and config text) are pinned per ``preset@dataset_versi
 - **content**, on every machine: the integer fields exactly (point count, rings, firing times,
   classes, instances, returns, the labels' ids, times and point counts), the floats within float
   rounding (per block of points the sums of the coordinates and intensities, every label value, the
-  sensor pose). Machines differ in the last bits of those floats (:mod:`skyscan.numerics`);
+  sensor pose). Machines differ in the last bits of those floats (:mod:`skyscan.bench.numerics`);
 - **bits**, per numeric platform where pinned: the sha256 of every field, so that on those machines
   a float that moves by one unit in its last place fails too.
 
@@ -35,7 +35,7 @@ from threadpoolctl import threadpool_limits
 
 from skyscan.generators import dataset as gen
 from skyscan.generators.presets import preset_names, resolve
-from skyscan.numerics import _embree_isa, numeric_platform
+from skyscan.bench.numerics import _embree_isa, numeric_platform
 
 
 PINNED = Path(__file__).parent / "golden" / "preset_content.json"
@@ -312,7 +312,7 @@ def _write(path: Path = PINNED, presets=PRESETS) -> None:
     doc = {"_how": "per preset@dataset_version, the first 3 frames of the first train and test "
                    "sequence of each group (tests/test_preset_content.py): their content, compared "
                    "within float rounding on every machine, and the sha256 of their bits per numeric "
-                   "platform (skyscan/numerics.py); rewrite only with a dataset_version bump",
+                   "platform (bench/numerics.py); rewrite only with a dataset_version bump",
            "content": {}, "bits": {here: {}}}
     for name in presets:
         key, digests, content = preset_content(name)

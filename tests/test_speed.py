@@ -16,7 +16,7 @@ import skyscan
 from skyscan.format import DatasetWriter
 from skyscan.generators import dataset as gen_dataset
 from skyscan.generators.presets import resolve
-from skyscan.numerics import numeric_platform
+from skyscan.bench.numerics import numeric_platform
 from skyscan.version import __version__
 
 from conftest import write_dataset

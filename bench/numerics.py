@@ -1,4 +1,4 @@
-"""Which machine code computes skyscan's floats here (a dataset's, a run's): its numeric platform.
+"""Which machine code computed a dataset's or a run's floats here: the numeric platform a run records.
 
 The same preset, version and seed cast the same rays onto the same scenes on every machine, but the
 last bits of the floats depend on the code the libraries pick for the CPU at run time (measured on
