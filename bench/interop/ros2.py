@@ -27,9 +27,7 @@ from __future__ import annotations
 
 import bisect
 import json
-import mmap
 import shutil
-import struct
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -39,7 +37,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from skyscan.errors import DatasetExistsError, FormatError
-from skyscan.format.lean import MAGIC, crc32
+from skyscan.format.lean import ChunkError, seal_crcs
 from skyscan.format.topics import POINT_DTYPE, POINT_LAYOUT, SENSOR_FRAME, WORLD_FRAME
 from skyscan.frame import Frame
 from skyscan.rotations import matrix_from_quat, quat_from_matrix
@@ -140,52 +138,17 @@ def export_sequence(seq, bag: Path) -> int:
     n = 0
     try:
         n = _write_bag(seq, tmp, ts, build)
-        for storage in tmp.glob("*.mcap"):
-            seal_crcs(storage)
+        for storage in tmp.glob("*.mcap"):  # rosbags' writer records no CRCs (0)
+            try:
+                seal_crcs(storage)
+            except ChunkError as e:
+                raise FormatError(f"{storage}: {e}") from None
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
     tmp.rename(bag)  # a bag folder appears only once its metadata.yaml is written
     staging.rmdir()
     return n
-
-
-_RECORD = struct.Struct("<BQ")  # opcode, content length
-_OP_CHUNK, _OP_DATA_END = 0x06, 0x0F
-
-
-def seal_crcs(path: Path) -> int:
-    """Write the CRCs that rosbags' MCAP writer leaves 0 ("none", in the MCAP specification) into
-    the file in place: each chunk's (zlib's CRC-32 of its uncompressed records) and the data
-    section's (every byte from the magic to the DataEnd record). Readers that check CRCs where a
-    file has them, rosbags' and ``mcap``'s among them, then see a flipped byte instead of decoding
-    it. Returns how many chunks were sealed."""
-    with open(path, "r+b") as f, mmap.mmap(f.fileno(), 0) as m:
-        if m[:len(MAGIC)] != MAGIC:
-            raise FormatError(f"{path}: not an MCAP file")
-        pos, chunks = len(MAGIC), 0
-        while pos + _RECORD.size <= len(m):
-            op, length = _RECORD.unpack_from(m, pos)
-            body = pos + _RECORD.size
-            if op == _OP_DATA_END:
-                struct.pack_into("<I", m, body, crc32(memoryview(m)[:pos]))
-                return chunks
-            if op == _OP_CHUNK:
-                (n,) = struct.unpack_from("<I", m, body + 28)
-                compression = bytes(m[body + 32:body + 32 + n])
-                (size,) = struct.unpack_from("<Q", m, body + 32 + n)
-                records = memoryview(m)[body + 40 + n:body + 40 + n + size]
-                if compression == b"zstd":
-                    import zstandard
-
-                    records = zstandard.ZstdDecompressor().decompress(records)
-                elif compression:
-                    raise FormatError(f"{path}: chunk at byte {pos}: compression {compression!r}")
-                struct.pack_into("<I", m, body + 24, crc32(records))
-                del records
-                chunks += 1
-            pos = body + length
-    raise FormatError(f"{path}: no DataEnd record (the bag writer did not finish)")
 
 
 def _write_bag(seq, tmp: Path, ts, build: _Messages) -> int:

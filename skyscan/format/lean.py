@@ -9,13 +9,16 @@ this parser does not understand). The chunks themselves are read by :mod:`.chunk
 
 It keeps the guarantees of the reader it replaces: the summary's CRC is checked on every read, and
 every record CRC where the writer recorded one (a CRC of 0 means none was written, as the MCAP
-specification says).
+specification says). :func:`seal_crcs` writes them into a file whose writer did not (the ROS 2
+export's bags).
 """
 
 from __future__ import annotations
 
+import mmap
 import struct
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import BinaryIO
 
 try:  # ISA-L's CRC-32 gives zlib.crc32's values ~50x faster: checking a chunk costs ~2 us, not ~90
@@ -129,6 +132,35 @@ def check_data_section(f: BinaryIO, summary_start: int, block: int = 1 << 22) ->
         raise CrcError(f"data section: CRC mismatch (recorded {crc:08x}, computed {got:08x}); the "
                        "file's bytes changed after it was written")
 
+
+
+def seal_crcs(path: Path) -> int:
+    """Write, in place, the CRCs that another writer left 0 ("none", in the MCAP specification):
+    each uncompressed chunk's and the data section's (what :func:`check_data_section` checks), so
+    that readers which check CRCs where a file has them see a flipped byte instead of decoding it.
+    Returns how many chunks were sealed; :class:`ChunkError` for a file that is not a complete MCAP
+    of uncompressed chunks (the caller names the file)."""
+    with open(path, "r+b") as f, mmap.mmap(f.fileno(), 0) as m:
+        if m[:len(MAGIC)] != MAGIC:
+            raise ChunkError("not an MCAP file (no magic)")
+        pos, chunks = len(MAGIC), 0
+        while pos + _RECORD.size <= len(m):
+            op, length = _RECORD.unpack_from(m, pos)
+            body = pos + _RECORD.size
+            if op == _OP_DATA_END:
+                _U32.pack_into(m, body, crc32(memoryview(m)[:pos]))
+                return chunks
+            if op == _OP_CHUNK:
+                *_, n = _CHUNK.unpack_from(m, body)
+                if n:
+                    raise ChunkError(f"chunk at byte {pos} is compressed "
+                                     f"({bytes(m[body + _CHUNK.size:body + _CHUNK.size + n])!r}): not sealed")
+                (size,) = _U64.unpack_from(m, body + _CHUNK.size)
+                start = body + _CHUNK.size + _U64.size
+                _U32.pack_into(m, body + 24, crc32(memoryview(m)[start:start + size]))
+                chunks += 1
+            pos = body + length
+    raise ChunkError("no DataEnd record (its writer did not finish)")
 
 @dataclass
 class LeanSummary:
