@@ -166,14 +166,19 @@ class PcapDamage:
 
 
 def scan_pcap(pcap: Path) -> PcapDamage:
-    """Walk the record headers of a classic libpcap file (its magic already checked)."""
+    """Walk the record headers of a classic libpcap file; :class:`FormatError` for a file that is
+    not one."""
     with open(pcap, "rb") as f:
+        head = f.read(24)
+        if head[:4] not in _PCAP_ORDER:
+            raise FormatError(f"{pcap}: not a libpcap capture (no pcap magic; pcapng is not read: "
+                              "convert it with editcap -F pcap)")
         size = f.seek(0, 2)
         if size < 24:
             raise FormatError(f"{pcap}: not a libpcap capture ({size} bytes, shorter than the "
                               "24-byte file header)")
         with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
-            order = _PCAP_ORDER[m[:4]]
+            order = _PCAP_ORDER[head[:4]]
             snaplen = struct.unpack_from(order + "I", m, 16)[0]
             record = struct.Struct(order + "8xII")
             off, n, snapped = 24, 0, 0
@@ -262,13 +267,8 @@ def import_pcap(pcap: Path, model: str, out: Path, calibration: Path | None = No
     pcap = Path(pcap)
     if not pcap.is_file():
         raise FormatError(f"{pcap}: no such file")
-    with open(pcap, "rb") as f:
-        magic = f.read(4)
-    if magic not in _PCAP_ORDER:
-        raise FormatError(f"{pcap}: not a libpcap capture (no pcap magic; pcapng is not read: "
-                          "convert it with editcap -F pcap)")
+    damage = scan_pcap(pcap).problems()  # a file that is not a capture fails first
     _config(model, calibration)  # an unknown model fails before anything is written
-    damage = scan_pcap(pcap).problems()
     if damage and not allow_truncated:
         raise FormatError(f"{pcap}: {'; '.join(damage)}. The sweeps there would be imported "
                           "partial; --allow-truncated imports the complete packets and says so in "
