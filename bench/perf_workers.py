@@ -41,6 +41,12 @@ _STARTUP = ("import skyscan.bench.cli, skyscan.generators.dataset, skyscan.gener
             "embreex.rtcore_scene")
 
 
+def _failed(cmd: list[str], code: int, stderr: str) -> SkyscanError:
+    """One line for a timed command that failed: what it ran, its exit status, its last words."""
+    last = (stderr.strip().splitlines() or ["(no message)"])[-1]
+    return SkyscanError(f"perf workers: {' '.join(cmd[2:])} failed (exit {code}): {last}")
+
+
 def _run(cmd: list[str]) -> tuple[float, float]:
     """Wall and CPU (user + system, children included) seconds of one command."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -48,8 +54,7 @@ def _run(cmd: list[str]) -> tuple[float, float]:
     done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     wall = time.perf_counter() - t0
     if done.returncode != 0:
-        last = (done.stderr.strip().splitlines() or ["(no message)"])[-1]
-        raise SkyscanError(f"perf workers: {' '.join(cmd[2:])} failed (exit {done.returncode}): {last}")
+        raise _failed(cmd, done.returncode, done.stderr)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
@@ -63,8 +68,7 @@ def _run_together(cmd: list[str], copies: int) -> float:
     wall = time.perf_counter() - t0
     for p, err in zip(procs, errors):
         if p.returncode != 0:
-            last = (err.strip().splitlines() or ["(no message)"])[-1]
-            raise SkyscanError(f"perf workers: the reference job failed (exit {p.returncode}): {last}")
+            raise _failed(cmd, p.returncode, err)
     return wall
 
 
