@@ -3,9 +3,9 @@
 The same preset, version and seed cast the same rays onto the same scenes on every machine, but the
 last bits of the floats depend on the code the libraries pick for the CPU at run time (measured on
 the pinned presets, every other field equal): Embree's ISA moves hit distances by a float32 unit
-or two (up to 4e-5 m with its SSE kernels), NumPy's AVX-512 loops move labels by ~1e-15, and
+or two (up to 4.2e-5 m with its SSE kernels), NumPy's AVX-512 loops move labels by ≤ 1.8e-15, and
 OpenBLAS's kernel (SkylakeX on Intel, Haswell on AMD Zen 4, both AVX-512 machines) moves the labels
-of a tilted mount by ~1e-16. So bit-for-bit equality is to be expected only between machines of
+of a tilted mount by ≤ 4.4e-16. So bit-for-bit equality is to be expected only between machines of
 one numeric platform: the tests keep their pins of exact bytes per platform, and a run records
 its platform beside its host (``run.yaml``'s ``host.numeric_platform``).
 """
